@@ -1,0 +1,58 @@
+"""aofstsm: a Numba-accelerated batch engine for fractional-order super-twisting SMC.
+
+Public API: :func:`simulate`, :func:`simulate_batch`, the typed :class:`RunConfig` tree, and
+array-level helpers for the parts (GL operators, the differentiator, the plant's terms).
+"""
+
+from aofstsm.config import (
+    ConfigError,
+    ControllerConfig,
+    MemoryConfig,
+    MetricsConfig,
+    NoiseConfig,
+    ObserverConfig,
+    OutputConfig,
+    PlantConfig,
+    RunConfig,
+    TrajectoryConfig,
+    from_dict,
+    validate,
+)
+from aofstsm.engine import ensure_compiled, simulate, simulate_batch
+from aofstsm.fractional import gl_operator, gl_weights, window_truncation_error
+from aofstsm.metrics import METRIC_NAMES
+from aofstsm.observers import differentiate
+from aofstsm.plant_api import coriolis_times_qdot, gravity, mass_matrix
+from aofstsm.result import BatchResult, Result
+from aofstsm.trajectories import desired_trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "METRIC_NAMES",
+    "BatchResult",
+    "ConfigError",
+    "ControllerConfig",
+    "MemoryConfig",
+    "MetricsConfig",
+    "NoiseConfig",
+    "ObserverConfig",
+    "OutputConfig",
+    "PlantConfig",
+    "Result",
+    "RunConfig",
+    "TrajectoryConfig",
+    "coriolis_times_qdot",
+    "desired_trajectory",
+    "differentiate",
+    "ensure_compiled",
+    "from_dict",
+    "gl_operator",
+    "gl_weights",
+    "gravity",
+    "mass_matrix",
+    "simulate",
+    "simulate_batch",
+    "validate",
+    "window_truncation_error",
+]

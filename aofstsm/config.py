@@ -1,0 +1,398 @@
+"""Typed, validated run configuration (SPEC §7).
+
+A run is described by :class:`RunConfig`, a tree of frozen dataclasses whose defaults are the
+paper's settings (Sect. 5.1) with SPEC's corrections. :func:`validate` checks every field's type
+and range and raises :class:`ConfigError` naming the field, its value and what is allowed; the
+engine calls it before anything is compiled. :func:`from_dict` builds a config from nested
+mappings (YAML, Hydra) and refuses unknown keys.
+
+Per-joint gains accept a scalar (broadcast to every joint) or a list with one value per joint.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Any, Mapping, Sequence, Union
+
+from aofstsm.controllers import CONTROLLER_KINDS
+from aofstsm.fractional import MEMORY_KINDS
+from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
+from aofstsm.plants import PLANT_KINDS
+from aofstsm.trajectories import TRAJECTORY_JOINTS, TRAJECTORY_KINDS
+
+PerJoint = Union[float, Sequence[float]]
+
+
+class ConfigError(ValueError):
+    """A config value outside what the engine accepts; names the field, value and rule."""
+
+    def __init__(self, field_name: str, value: Any, allowed: str):
+        self.field = field_name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field_name} = {value!r} is not allowed: {allowed}")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The manipulator (SPEC §1, paper Table 1)."""
+
+    kind: str = "two_link"
+    m1: float = 0.1
+    m2: float = 0.1
+    I1: float = 0.1
+    I2: float = 5.0
+    l1: float = 1.0
+    l2: float = 0.85
+    g: float = 9.81
+    #: "textbook" (SPEC default, conserves energy) or "as_printed" (paper's cos q2 in G1).
+    gravity: str = "textbook"
+    #: Multiplies the paper's disturbance d (1 = paper, 0 = none).
+    disturbance_scale: float = 1.0
+    q0: PerJoint = (0.1, -0.3)
+    qdot0: PerJoint = 0.0
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Desired trajectory (SPEC §1)."""
+
+    kind: str = "paper"
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """AOFSTSM / OFSTSM gains (SPEC §6–§7, paper Sect. 5.1)."""
+
+    kind: str = "aofstsm"
+    beta: float = 0.99
+    nu: float = 0.8
+    k1_bar: PerJoint = 0.1
+    k2_bar: PerJoint = 60.0
+    k1: PerJoint = 20.0
+    k2: PerJoint = 10.0
+    #: τ = N u (SPEC §6). Paper: diag(0.1, 0.1).
+    N: PerJoint = 0.1
+    zeta: float = 2.0
+    gamma: float = 0.01
+    #: ς̂(0) for AOFSTSM, or the fixed bound ς for OFSTSM; 3 values, or n rows of 3.
+    sigma_hat0: Sequence = (2.0, 2.0, 2.0)
+
+
+@dataclass(frozen=True)
+class ObserverConfig:
+    """Feedback mode and the robust exact differentiator (SPEC §4)."""
+
+    #: "state" (measured q, true q̇) or "output" (differentiator estimates).
+    feedback: str = "state"
+    #: Lipschitz constant L (bound on |q'''|), per joint. Not given by the paper.
+    L: PerJoint = 1.0e3
+    lambdas: Sequence[float] = (1.1, 1.5, 2.0)
+    discretization: str = "taylor"
+
+
+@dataclass(frozen=True)
+class MemoryConfig:
+    """Grünwald–Letnikov memory (SPEC §5)."""
+
+    kind: str = "full"
+    #: Ring-buffer length L for kind "window" (m = L − 1).
+    window_length: int = 1000
+    #: "riemann_liouville" (SPEC default) or "caputo" (subtract x(0) first).
+    definition: str = "riemann_liouville"
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Band-limited white measurement noise on q (SPEC §3). Power 0 turns it off."""
+
+    power: float = 0.0
+    sample_time: float = 1.0e-3
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """Metric settings (SPEC §8)."""
+
+    transient: float = 1.0
+    convergence_tol: float = 1.0e-2
+    divergence_bound: float = 100.0
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """What a run keeps besides its metrics."""
+
+    timeseries: bool = True
+    decimation: int = 1
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One simulation run. Defaults: the paper's SF AOFSTSM run with β = 0.99."""
+
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    observer: ObserverConfig = field(default_factory=ObserverConfig)
+    memory: MemoryConfig = field(default_factory=MemoryConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+    dt: float = 1.0e-3
+    T: float = 10.0
+    seed: int = 0
+
+    def replace(self, **changes) -> "RunConfig":
+        """A copy with dotted-path changes, e.g. ``cfg.replace(**{"controller.beta": 0.5})``."""
+        return replace(self, **changes)
+
+    @property
+    def n_joints(self) -> int:
+        return n_joints(self)
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.T / self.dt))
+
+
+def replace(config, **changes):
+    """``dataclasses.replace`` that accepts dotted paths into nested configs."""
+    nested: dict[str, dict[str, Any]] = {}
+    direct: dict[str, Any] = {}
+    for key, value in changes.items():
+        head, _, rest = key.partition(".")
+        if rest:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            direct[key] = value
+    names = {f.name for f in fields(config)}
+    for key in list(nested) + list(direct):
+        if key not in names:
+            raise ConfigError(key, changes.get(key), f"unknown key; known: {sorted(names)}")
+    for head, sub in nested.items():
+        direct[head] = replace(getattr(config, head), **sub)
+    return dataclasses.replace(config, **direct)
+
+
+# --------------------------------------------------------------------------------------------
+# Building from mappings
+# --------------------------------------------------------------------------------------------
+
+
+def _from_mapping(cls, data: Mapping, prefix: str):
+    if not isinstance(data, Mapping):
+        raise ConfigError(prefix.rstrip(".") or "config", data, "a mapping of fields")
+    known = {f.name: f for f in fields(cls)}
+    kwargs = {}
+    for key, value in data.items():
+        if key not in known:
+            raise ConfigError(f"{prefix}{key}", value, f"unknown key; known: {sorted(known)}")
+        default = known[key].default_factory() if known[key].default_factory is not dataclasses.MISSING else known[key].default
+        if is_dataclass(default):
+            kwargs[key] = _from_mapping(type(default), value, f"{prefix}{key}.")
+        else:
+            kwargs[key] = _plain(value)
+    return cls(**kwargs)
+
+
+def _plain(value):
+    """Lists (from YAML/OmegaConf) become tuples so configs stay hashable and frozen."""
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "ListConfig":
+        return tuple(_plain(v) for v in value)
+    return value
+
+
+def from_dict(data: Mapping) -> RunConfig:
+    """Build a :class:`RunConfig` from nested mappings; unknown keys are refused."""
+    return _from_mapping(RunConfig, data, "")
+
+
+def to_dict(config) -> dict:
+    """Nested plain dict of a config (tuples become lists)."""
+
+    def conv(v):
+        if is_dataclass(v):
+            return {f.name: conv(getattr(v, f.name)) for f in fields(v)}
+        if isinstance(v, tuple):
+            return [conv(x) for x in v]
+        return v
+
+    return conv(config)
+
+
+def flatten(config) -> dict:
+    """Flat ``{"controller.beta": 0.99, ...}`` view of a config (lists kept as lists)."""
+    out = {}
+
+    def walk(v, prefix):
+        if is_dataclass(v):
+            for f in fields(v):
+                walk(getattr(v, f.name), f"{prefix}{f.name}.")
+        else:
+            out[prefix[:-1]] = list(v) if isinstance(v, tuple) else v
+
+    walk(config, "")
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Validation (SPEC §7)
+# --------------------------------------------------------------------------------------------
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number(name, v, *, low=None, high=None, low_open=True, high_open=True, integer=False):
+    if integer:
+        if not (isinstance(v, int) and not isinstance(v, bool)):
+            raise ConfigError(name, v, "an integer" + _range_text(low, high, low_open, high_open))
+    elif not _is_number(v):
+        raise ConfigError(name, v, "a number" + _range_text(low, high, low_open, high_open))
+    if not math.isfinite(v):
+        raise ConfigError(name, v, "a finite number" + _range_text(low, high, low_open, high_open))
+    ok = True
+    if low is not None:
+        ok &= v > low if low_open else v >= low
+    if high is not None:
+        ok &= v < high if high_open else v <= high
+    if not ok:
+        raise ConfigError(name, v, "must be" + _range_text(low, high, low_open, high_open).replace(",", "", 1))
+    return float(v)
+
+
+def _range_text(low, high, low_open, high_open):
+    parts = []
+    if low is not None and high is not None:
+        return f", {low} {'<' if low_open else '<='} value {'<' if high_open else '<='} {high}"
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low}")
+    if high is not None:
+        parts.append(f"{'<' if high_open else '<='} {high}")
+    return (", " + " and ".join(parts)) if parts else ""
+
+
+def _choice(name, v, options):
+    if not isinstance(v, str) or v not in options:
+        raise ConfigError(name, v, f"one of {sorted(options)}")
+    return v
+
+
+def _per_joint(name, v, n, **rules):
+    """A scalar broadcast to n joints or a list of n values, each checked by ``rules``."""
+    if _is_number(v):
+        return [_number(name, v, **rules)] * n
+    if isinstance(v, (list, tuple)):
+        if len(v) != n:
+            raise ConfigError(name, v, f"a number or a list of {n} numbers (one per joint)")
+        return [_number(f"{name}[{i}]", x, **rules) for i, x in enumerate(v)]
+    raise ConfigError(name, v, f"a number or a list of {n} numbers (one per joint)")
+
+
+def n_joints(config: RunConfig) -> int:
+    """Number of joints, from the plant kind."""
+    if config.plant.kind == "two_link":
+        return 2
+    raise ConfigError("plant.kind", config.plant.kind, f"one of {sorted(PLANT_KINDS)}")
+
+
+def sigma_rows(name, v, n):
+    """ς̂(0) as n rows of 3 non-negative numbers (3 values broadcast to every joint)."""
+    if isinstance(v, (list, tuple)) and len(v) == 3 and all(_is_number(x) for x in v):
+        row = [_number(f"{name}[{c}]", x, low=0.0, low_open=False) for c, x in enumerate(v)]
+        return [row] * n
+    if isinstance(v, (list, tuple)) and len(v) == n and all(isinstance(r, (list, tuple)) for r in v):
+        rows = []
+        for i, r in enumerate(v):
+            if len(r) != 3:
+                raise ConfigError(f"{name}[{i}]", r, "3 numbers [ς1, ς2, ς3]")
+            rows.append([_number(f"{name}[{i}][{c}]", x, low=0.0, low_open=False) for c, x in enumerate(r)])
+        return rows
+    raise ConfigError(name, v, f"3 numbers, or {n} rows of 3 numbers (one row per joint)")
+
+
+def validate(config: RunConfig) -> RunConfig:
+    """Check every field of ``config`` (types, ranges, options; SPEC §7). Returns it unchanged.
+
+    Raises
+    ------
+    ConfigError
+        For the first offending field, naming it, its value and what is allowed.
+    """
+    if not isinstance(config, RunConfig):
+        raise ConfigError("config", config, "an aofstsm.RunConfig")
+    for f in fields(RunConfig):
+        sub = getattr(config, f.name)
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else None
+        if default is not None and not isinstance(sub, type(default)):
+            raise ConfigError(f.name, sub, f"a {type(default).__name__}")
+    p = config.plant
+    _choice("plant.kind", p.kind, PLANT_KINDS)
+    n = n_joints(config)
+    for name in ("m1", "m2", "l1", "l2"):
+        _number(f"plant.{name}", getattr(p, name), low=0.0)
+    for name in ("I1", "I2", "g"):
+        _number(f"plant.{name}", getattr(p, name), low=0.0, low_open=False)
+    _choice("plant.gravity", p.gravity, ("textbook", "as_printed"))
+    _number("plant.disturbance_scale", p.disturbance_scale)
+    _per_joint("plant.q0", p.q0, n)
+    _per_joint("plant.qdot0", p.qdot0, n)
+
+    _choice("trajectory.kind", config.trajectory.kind, TRAJECTORY_KINDS)
+    need = TRAJECTORY_JOINTS[config.trajectory.kind]
+    if need and need != n:
+        raise ConfigError("trajectory.kind", config.trajectory.kind,
+                          f"defined for {need} joints, but the plant has {n}")
+
+    c = config.controller
+    _choice("controller.kind", c.kind, CONTROLLER_KINDS)
+    _number("controller.beta", c.beta, low=0.0, high=1.0)
+    _number("controller.nu", c.nu, low=0.0, high=1.0)
+    for name in ("k1_bar", "k2_bar", "k1", "k2", "N"):
+        _per_joint(f"controller.{name}", getattr(c, name), n, low=0.0)
+    _number("controller.zeta", c.zeta, low=0.0, low_open=False)
+    _number("controller.gamma", c.gamma, low=0.0, low_open=False)
+    sigma_rows("controller.sigma_hat0", c.sigma_hat0, n)
+
+    o = config.observer
+    _choice("observer.feedback", o.feedback, FEEDBACK_KINDS)
+    _per_joint("observer.L", o.L, n, low=0.0)
+    if not (isinstance(o.lambdas, (list, tuple)) and len(o.lambdas) == 3):
+        raise ConfigError("observer.lambdas", o.lambdas, "3 numbers (λ0, λ1, λ2), each > 0")
+    for i, lam in enumerate(o.lambdas):
+        _number(f"observer.lambdas[{i}]", lam, low=0.0)
+    _choice("observer.discretization", o.discretization, DISCRETIZATIONS)
+
+    m = config.memory
+    _choice("memory.kind", m.kind, MEMORY_KINDS)
+    _number("memory.window_length", m.window_length, low=1, low_open=False, integer=True)
+    _choice("memory.definition", m.definition, ("riemann_liouville", "caputo"))
+
+    dt = _number("dt", config.dt, low=0.0)
+    T = _number("T", config.T, low=0.0)
+    if T < dt:
+        raise ConfigError("T", config.T, f"at least one step: T >= dt = {dt}")
+    _number("seed", config.seed, low=0, low_open=False, high=2**63, integer=True)
+
+    nz = config.noise
+    _number("noise.power", nz.power, low=0.0, low_open=False)
+    ts = _number("noise.sample_time", nz.sample_time, low=0.0)
+    hold = ts / dt
+    if abs(hold - round(hold)) > 1e-9 * max(1.0, hold) or round(hold) < 1:
+        raise ConfigError("noise.sample_time", nz.sample_time,
+                          f"a positive whole multiple of dt = {dt}")
+
+    mt = config.metrics
+    _number("metrics.transient", mt.transient, low=0.0, low_open=False)
+    _number("metrics.convergence_tol", mt.convergence_tol, low=0.0)
+    _number("metrics.divergence_bound", mt.divergence_bound, low=0.0)
+
+    out = config.output
+    if not isinstance(out.timeseries, bool):
+        raise ConfigError("output.timeseries", out.timeseries, "true or false")
+    _number("output.decimation", out.decimation, low=1, low_open=False, integer=True)
+    return config

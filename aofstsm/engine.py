@@ -1,0 +1,271 @@
+"""Engine: validated configs → kernel arrays → kernel → result objects.
+
+:func:`simulate` runs one config, :func:`simulate_batch` many; both validate every config before
+anything is compiled, group the runs that share a structure (plant/controller/observer kinds,
+dt, T, outputs) and call the one batch kernel :func:`aofstsm.kernels.loop.run_batch` per group,
+so a batch of 1 and a batch of 10,000 go through the same code.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numba
+import numpy as np
+
+from aofstsm import config as cfg
+from aofstsm import metrics as met
+from aofstsm.controllers import CONTROLLER_KINDS
+from aofstsm.controllers.super_twisting import N_JOINT_GAINS
+from aofstsm.fractional import MEMORY_KINDS
+from aofstsm.kernels import layout as L
+from aofstsm.kernels.loop import run_batch
+from aofstsm.noise import noise_sigma
+from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
+from aofstsm.plants import PLANT_KINDS, two_link
+from aofstsm.result import BatchResult, Result
+from aofstsm.trajectories import TRAJECTORY_KINDS
+
+log = logging.getLogger("aofstsm")
+
+#: Time series above this many bytes per kernel call are split into chunks.
+TIMESERIES_CHUNK_BYTES = 1 << 30
+
+
+@dataclass(frozen=True)
+class CompileInfo:
+    """How the kernel became ready in this process."""
+
+    seconds: float
+    from_cache: bool
+
+
+_compile_info: CompileInfo | None = None
+
+
+def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
+    """The plant's parameter row (layout in :mod:`aofstsm.plants.two_link`)."""
+    row = np.empty(two_link.N_PARAMS)
+    for idx, name in enumerate(two_link.PARAM_NAMES[:7]):
+        row[idx] = float(getattr(plant, name))
+    row[two_link.GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
+    row[two_link.DISTURBANCE_SCALE] = float(plant.disturbance_scale)
+    return row
+
+
+def structure_key(c: cfg.RunConfig) -> tuple:
+    """What runs must share to go into one kernel call."""
+    return (
+        c.plant.kind,
+        c.n_joints,
+        c.trajectory.kind,
+        c.controller.kind,
+        c.observer.feedback,
+        c.observer.discretization,
+        c.memory.kind,
+        c.memory.definition,
+        float(c.dt),
+        c.n_steps,
+        bool(c.output.timeseries),
+        int(c.output.decimation),
+    )
+
+
+def _structure_array(c: cfg.RunConfig) -> np.ndarray:
+    s = np.zeros(len(L.STRUCTURE_NAMES), dtype=np.int64)
+    s[L.K_PLANT] = PLANT_KINDS[c.plant.kind]
+    s[L.K_TRAJECTORY] = TRAJECTORY_KINDS[c.trajectory.kind]
+    s[L.K_CONTROLLER] = CONTROLLER_KINDS[c.controller.kind]
+    s[L.K_FEEDBACK] = FEEDBACK_KINDS[c.observer.feedback]
+    s[L.K_DISCRETIZATION] = DISCRETIZATIONS[c.observer.discretization]
+    s[L.K_MEMORY] = MEMORY_KINDS[c.memory.kind]
+    s[L.K_CAPUTO] = 1 if c.memory.definition == "caputo" else 0
+    s[L.K_DECIMATION] = int(c.output.decimation)
+    return s
+
+
+def _n_records(c: cfg.RunConfig) -> int:
+    if not c.output.timeseries:
+        return 0
+    d = int(c.output.decimation)
+    return (c.n_steps + d - 1) // d
+
+
+@dataclass
+class KernelArgs:
+    """The arrays of one kernel call (layouts in :mod:`aofstsm.kernels.layout`)."""
+
+    structure: np.ndarray
+    n_steps: int
+    h: float
+    plant_params: np.ndarray
+    run_params: np.ndarray
+    run_ints: np.ndarray
+    joint_gains: np.ndarray
+    observer_params: np.ndarray
+    initial_state: np.ndarray
+    n_records: int
+
+    def allocate_outputs(self):
+        B, n = self.initial_state.shape[:2]
+        return (
+            np.full((B, n, met.N_METRICS), np.nan),
+            np.zeros(B, dtype=np.int64),
+            np.zeros(B),
+            np.zeros((B, self.n_records, n, len(L.SIGNAL_NAMES))),
+        )
+
+
+def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
+    """Pack validated configs of one structure into kernel arrays."""
+    first = configs[0]
+    n = first.n_joints
+    B = len(configs)
+    plant_params = np.empty((B, two_link.N_PARAMS))
+    run_params = np.empty((B, len(L.RUN_PARAM_NAMES)))
+    run_ints = np.empty((B, len(L.RUN_INT_NAMES)), dtype=np.int64)
+    joint_gains = np.empty((B, n, N_JOINT_GAINS))
+    observer_params = np.empty((B, n, len(L.OBSERVER_PARAM_NAMES)))
+    initial_state = np.empty((B, n, 2))
+    for r, c in enumerate(configs):
+        plant_params[r] = plant_row(c.plant)
+        ct = c.controller
+        run_params[r, L.R_BETA] = ct.beta
+        run_params[r, L.R_NU] = ct.nu
+        run_params[r, L.R_ZETA] = ct.zeta
+        run_params[r, L.R_GAMMA] = ct.gamma
+        run_params[r, L.R_NOISE_SIGMA] = (
+            noise_sigma(c.noise.power, c.noise.sample_time) if c.noise.power > 0 else 0.0
+        )
+        run_params[r, L.R_TRANSIENT] = c.metrics.transient
+        run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
+        run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
+        run_ints[r, L.I_WINDOW] = c.memory.window_length
+        run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
+        run_ints[r, L.I_SEED] = c.seed
+        for g, name in enumerate(("k1_bar", "k2_bar", "k1", "k2", "N")):
+            joint_gains[r, :, g] = cfg._per_joint(f"controller.{name}", getattr(ct, name), n)
+        joint_gains[r, :, 5:8] = cfg.sigma_rows("controller.sigma_hat0", ct.sigma_hat0, n)
+        observer_params[r, :, L.O_L] = cfg._per_joint("observer.L", c.observer.L, n)
+        observer_params[r, :, L.O_LAMBDA0 : L.O_LAMBDA2 + 1] = c.observer.lambdas
+        initial_state[r, :, 0] = cfg._per_joint("plant.q0", c.plant.q0, n)
+        initial_state[r, :, 1] = cfg._per_joint("plant.qdot0", c.plant.qdot0, n)
+    return KernelArgs(_structure_array(first), first.n_steps, float(first.dt), plant_params,
+                      run_params, run_ints, joint_gains, observer_params, initial_state,
+                      _n_records(first))
+
+
+def call_kernel(args: KernelArgs):
+    """Run the batch kernel on packed arrays; returns (metrics, status, t_stop, timeseries)."""
+    outputs = args.allocate_outputs()
+    run_batch(args.structure, args.n_steps, args.h, args.plant_params, args.run_params,
+              args.run_ints, args.joint_gains, args.observer_params, args.initial_state, *outputs)
+    return outputs
+
+
+def ensure_compiled() -> CompileInfo:
+    """Compile (or load from Numba's cache) the batch kernel once per process, timed."""
+    global _compile_info
+    if _compile_info is None:
+        hits_before = sum(run_batch.stats.cache_hits.values())
+        start = time.perf_counter()
+        call_kernel(kernel_args([cfg.RunConfig(T=1e-3, output=cfg.OutputConfig(timeseries=False))]))
+        seconds = time.perf_counter() - start
+        from_cache = sum(run_batch.stats.cache_hits.values()) > hits_before
+        _compile_info = CompileInfo(seconds, from_cache)
+        log.info("kernel ready in %.2f s (%s)", seconds,
+                 "loaded from cache" if from_cache else "compiled")
+    return _compile_info
+
+
+def _validate_all(configs: Iterable[cfg.RunConfig]) -> list[cfg.RunConfig]:
+    configs = list(configs)
+    for index, c in enumerate(configs):
+        try:
+            cfg.validate(c)
+        except cfg.ConfigError as err:
+            if len(configs) == 1:
+                raise
+            raise cfg.ConfigError(f"configs[{index}].{err.field}", err.value, err.allowed) from None
+    return configs
+
+
+def _chunks(indices: list[int], bytes_per_run: int) -> Iterable[list[int]]:
+    size = max(1, TIMESERIES_CHUNK_BYTES // max(1, bytes_per_run)) if bytes_per_run else len(indices)
+    for start in range(0, len(indices), size):
+        yield indices[start : start + size]
+
+
+def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None) -> BatchResult:
+    """Simulate many runs, in parallel over the batch.
+
+    Parameters
+    ----------
+    configs : sequence of RunConfig
+        Every config is validated before any work starts; runs with the same structure share
+        one kernel call.
+    threads : int, optional
+        Numba threads to use (default: all).
+
+    Returns
+    -------
+    BatchResult
+        One :class:`Result` per config, in input order.
+    """
+    configs = _validate_all(configs)
+    if not configs:
+        return BatchResult([])
+    ensure_compiled()
+    previous_threads = numba.get_num_threads()
+    if threads is not None:
+        if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
+            raise cfg.ConfigError("threads", threads,
+                                  f"an integer 1 <= threads <= {numba.config.NUMBA_NUM_THREADS}")
+        numba.set_num_threads(threads)
+    results: list[Result | None] = [None] * len(configs)
+    groups: dict[tuple, list[int]] = {}
+    for index, c in enumerate(configs):
+        groups.setdefault(structure_key(c), []).append(index)
+    try:
+        for indices in groups.values():
+            first = configs[indices[0]]
+            bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
+            for chunk in _chunks(indices, bytes_per_run):
+                start = time.perf_counter()
+                args = kernel_args([configs[i] for i in chunk])
+                metrics, status, t_stop, series = call_kernel(args)
+                wall = (time.perf_counter() - start) / len(chunk)
+                t = np.arange(args.n_records) * args.h * int(first.output.decimation)
+                for j, i in enumerate(chunk):
+                    results[i] = Result(
+                        config=configs[i],
+                        status=L.STATUS_NAMES[int(status[j])],
+                        t_stop=float(t_stop[j]),
+                        metrics=metrics[j],
+                        t=t if first.output.timeseries else None,
+                        timeseries=series[j] if first.output.timeseries else None,
+                        wall_time=wall,
+                    )
+    finally:
+        numba.set_num_threads(previous_threads)
+    return BatchResult(results)
+
+
+def simulate(config: cfg.RunConfig | None = None, **changes) -> Result:
+    """Simulate one run.
+
+    Parameters
+    ----------
+    config : RunConfig, optional
+        Defaults to the paper's SF AOFSTSM run (:class:`RunConfig`).
+    **changes
+        Dotted-path overrides applied to ``config``, e.g. ``simulate(**{"controller.beta": 0.5})``
+        or, for top-level fields, ``simulate(T=2.0)``.
+    """
+    config = cfg.RunConfig() if config is None else config
+    if changes:
+        config = cfg.replace(config, **changes)
+    return simulate_batch([config])[0]

@@ -1,0 +1,172 @@
+"""Grünwald–Letnikov fractional operators (SPEC §5).
+
+``D^α x(t_k) ≈ h^{-α} Σ_{j=0}^{m} w_j^{(α)} x_{k-j}`` with ``w_0 = 1``,
+``w_j = w_{j-1} (1 − (α+1)/j)`` and zero samples before t = 0 (Riemann–Liouville; the Caputo
+option subtracts x(0) first). α < 0 is a fractional integral of order −α.
+
+The step loop keeps one history per joint and asks :func:`memory_step` for both terms the
+controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KINDS``):
+
+- ``full`` (m = k, the reference): the history is stored newest-first in a buffer of length
+  n_steps, so the sum is one contiguous dot product, and the D^β term comes from the exact
+  identity ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` at no extra cost.
+- ``window`` (m = min(k, L − 1), ring buffer of length L, as the paper's toolchain would do):
+  a doubled ring buffer keeps the last L samples contiguous newest-first. NOTE: truncation error.
+  For a constant signal the window drops the tail ``Σ_{j≥L} w_j``; at t = 10 s with L = 1000 the
+  relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (SPEC §5, checked in the tests with
+  :func:`window_truncation_error`). D^β is summed with its own weights, since the identity does
+  not hold for a truncated sum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aofstsm._jit import njit
+
+MEMORY_KINDS = {"full": 0, "window": 1}
+FULL, WINDOW = 0, 1
+
+
+@njit
+def gl_weights(alpha, n_weights):
+    """The first ``n_weights`` GL weights ``w_j^{(α)}`` (SPEC §5)."""
+    w = np.empty(n_weights)
+    if n_weights == 0:
+        return w
+    w[0] = 1.0
+    for j in range(1, n_weights):
+        w[j] = w[j - 1] * (1.0 - (alpha + 1.0) / j)
+    return w
+
+
+@njit
+def _dot(w, buf, start, m):
+    """Σ_{j=0}^{m} w_j buf[start + j]: the hot loop, contiguous in both operands."""
+    acc = 0.0
+    for j in range(m + 1):
+        acc += w[j] * buf[start + j]
+    return acc
+
+
+@njit
+def buffer_length(kind, n_steps, window_length):
+    """Length of one joint's history buffer for a memory kind."""
+    if kind == FULL:
+        return n_steps
+    return 2 * window_length
+
+
+@njit
+def weights_length(kind, n_steps, window_length):
+    """How many GL weights a memory kind needs."""
+    if kind == FULL:
+        return n_steps
+    return window_length
+
+
+@njit
+def memory_step(kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, out_int, out_der):
+    """Push sample ``x_k`` (one value per joint) and return both controller terms.
+
+    Parameters
+    ----------
+    kind : int
+        ``FULL`` or ``WINDOW``.
+    k : int
+        Step index of the sample (0-based); ``x`` is ``x_k``.
+    x : (n,) float64
+        The new sample per joint, ``sig(e)^ν`` for the controller.
+    hist : (n, buffer_length) float64
+        History, zero before the first call.
+    w_int, w_der : float64 arrays
+        GL weights of order β−1 and β (``w_der`` unused for ``FULL``).
+    scale_int, scale_der : float
+        ``h^{-(β-1)}`` and ``h^{-β}``.
+    h : float
+        Step size.
+    prev_int : (n,) float64
+        ``D^{β−1} x_{k−1}`` per joint (updated here); zero before the first call.
+    out_int, out_der : (n,) float64
+        Receive ``D^{β−1} x_k`` and ``D^β x_k``.
+    """
+    n = x.shape[0]
+    if kind == FULL:
+        n_steps = hist.shape[1]
+        pos = n_steps - 1 - k
+        for i in range(n):
+            hist[i, pos] = x[i]
+            value = scale_int * _dot(w_int, hist[i], pos, k)
+            out_int[i] = value
+            # Exact for full memory: w^(β) is w^(β−1) convolved with (1, −1).
+            out_der[i] = (value - prev_int[i]) / h
+            prev_int[i] = value
+    else:
+        length = hist.shape[1] // 2
+        pos = (length - 1 - k) % length
+        m = k if k < length - 1 else length - 1
+        for i in range(n):
+            hist[i, pos] = x[i]
+            hist[i, pos + length] = x[i]
+            out_int[i] = scale_int * _dot(w_int, hist[i], pos, m)
+            out_der[i] = scale_der * _dot(w_der, hist[i], pos, m)
+            prev_int[i] = out_int[i]
+
+
+@njit
+def _gl_series(x, w, scale, window_length):
+    n = x.shape[0]
+    out = np.empty(n)
+    for k in range(n):
+        m = k if (window_length <= 0 or k < window_length - 1) else window_length - 1
+        acc = 0.0
+        for j in range(m + 1):
+            acc += w[j] * x[k - j]
+        out[k] = scale * acc
+    return out
+
+
+def gl_operator(x, alpha, h, window_length=None, caputo=False):
+    """GL fractional derivative (α > 0) or integral (α < 0) of a sampled signal (SPEC §5).
+
+    Parameters
+    ----------
+    x : array_like, shape (n_samples,)
+        Samples ``x(t_k)``, ``t_k = k h``, starting at t = 0.
+    alpha : float
+        Order, −1 < α < 1 for the controller's use; any real α is accepted here.
+    h : float
+        Sample step, > 0.
+    window_length : int, optional
+        Short-memory window L (m = L − 1); full memory when omitted.
+    caputo : bool
+        Subtract x(0) before applying the operator (Caputo form).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_samples,)
+        ``D^α x`` at every sample.
+    """
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    if x.ndim != 1:
+        raise ValueError(f"x must be one-dimensional, got shape {x.shape}")
+    if not h > 0:
+        raise ValueError(f"h = {h!r} is not allowed: h must be > 0")
+    if window_length is not None and int(window_length) < 1:
+        raise ValueError(f"window_length = {window_length!r} is not allowed: must be >= 1")
+    if caputo and x.size:
+        x = x - x[0]
+    n_weights = x.size if window_length is None else min(x.size, int(window_length))
+    w = gl_weights(float(alpha), n_weights)
+    return _gl_series(x, w, h ** (-alpha), 0 if window_length is None else int(window_length))
+
+
+def window_truncation_error(alpha, window_length, n_samples):
+    """Relative error of a length-L window against full memory on a constant signal.
+
+    For x ≡ 1, full memory gives ``Σ_{j<n} w_j`` and the window ``Σ_{j<L} w_j``; the relative
+    error is the dropped tail over the full sum (SPEC §5).
+    """
+    w = gl_weights(float(alpha), int(n_samples))
+    full = w.sum()
+    return abs(full - w[: int(window_length)].sum()) / abs(full)

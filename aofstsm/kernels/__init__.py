@@ -1,0 +1,1 @@
+"""Kernels: the one place the parts meet (kind switches, fused step loop, batch driver)."""

@@ -1,0 +1,81 @@
+"""Plant kind switch, forward dynamics and the RK4 step (SPEC §1–§2)."""
+
+from __future__ import annotations
+
+from aofstsm._jit import njit
+from aofstsm.plants import two_link
+
+TWO_LINK = 0
+
+
+@njit
+def plant_terms(kind, p, q, qdot, M, bias, work):
+    """M(q) and C q̇ + G + d for the plant ``kind`` (the family's one switch)."""
+    if kind == TWO_LINK:
+        two_link.mass_matrix(p, q, M)
+        two_link.bias_forces(p, q, qdot, bias, work)
+
+
+@njit
+def cholesky_solve(M, b):
+    """Solve M x = b in place (x overwrites b; M is overwritten by its Cholesky factor).
+
+    NOTE: no pivoting; M is symmetric positive definite for every physical plant.
+    """
+    n = b.shape[0]
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d -= M[j, k] * M[j, k]
+        d = d**0.5
+        M[j, j] = d
+        for i in range(j + 1, n):
+            v = M[i, j]
+            for k in range(j):
+                v -= M[i, k] * M[j, k]
+            M[i, j] = v / d
+    for i in range(n):
+        v = b[i]
+        for k in range(i):
+            v -= M[i, k] * b[k]
+        b[i] = v / M[i, i]
+    for i in range(n - 1, -1, -1):
+        v = b[i]
+        for k in range(i + 1, n):
+            v -= M[k, i] * b[k]
+        b[i] = v / M[i, i]
+
+
+@njit
+def forward_dynamics(kind, p, q, qdot, tau, qddot, M, work):
+    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (SPEC §1, eq. 7)."""
+    plant_terms(kind, p, q, qdot, M, qddot, work)
+    for i in range(q.shape[0]):
+        qddot[i] = tau[i] - qddot[i]
+    cholesky_solve(M, qddot)
+
+
+@njit
+def rk4_step(kind, p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
+    """Classic RK4 over one step with τ held (zero-order hold), in place on ``q``, ``qdot``.
+
+    ``kq``, ``kv`` are (4, n) stage slopes; ``qs``, ``vs`` (n,) stage states; ``M`` (n, n)
+    and ``work`` (n,) scratch.
+    """
+    n = q.shape[0]
+    for stage in range(4):
+        if stage == 0:
+            for i in range(n):
+                qs[i] = q[i]
+                vs[i] = qdot[i]
+        else:
+            c = 0.5 * h if stage < 3 else h
+            for i in range(n):
+                qs[i] = q[i] + c * kq[stage - 1, i]
+                vs[i] = qdot[i] + c * kv[stage - 1, i]
+        for i in range(n):
+            kq[stage, i] = vs[i]
+        forward_dynamics(kind, p, qs, vs, tau, kv[stage], M, work)
+    for i in range(n):
+        q[i] += h / 6.0 * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+        qdot[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])

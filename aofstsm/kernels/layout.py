@@ -1,0 +1,59 @@
+"""Column layouts of the kernel's argument and output arrays, written down once.
+
+The engine (config → arrays) and the step loop (arrays → numbers) both index by these names.
+"""
+
+#: Per-run float parameters, ``run_params[r, :]``.
+RUN_PARAM_NAMES = (
+    "beta",
+    "nu",
+    "zeta",
+    "gamma",
+    "noise_sigma",
+    "transient",
+    "convergence_tol",
+    "divergence_bound",
+)
+(R_BETA, R_NU, R_ZETA, R_GAMMA, R_NOISE_SIGMA, R_TRANSIENT, R_CONVERGENCE_TOL,
+ R_DIVERGENCE_BOUND) = range(len(RUN_PARAM_NAMES))
+
+#: Per-run integer parameters, ``run_ints[r, :]``.
+RUN_INT_NAMES = ("window_length", "noise_hold", "seed")
+I_WINDOW, I_NOISE_HOLD, I_SEED = range(len(RUN_INT_NAMES))
+
+#: Per-joint differentiator parameters, ``observer_params[r, i, :]``.
+OBSERVER_PARAM_NAMES = ("L", "lambda0", "lambda1", "lambda2")
+O_L, O_LAMBDA0, O_LAMBDA1, O_LAMBDA2 = range(len(OBSERVER_PARAM_NAMES))
+
+#: Per-joint initial state, ``initial_state[r, i, :]``.
+INITIAL_STATE_NAMES = ("q0", "qdot0")
+
+#: Time-series signals, ``timeseries[r, sample, joint, :]``.
+SIGNAL_NAMES = (
+    "q",
+    "qdot",
+    "q_d",
+    "q_hat",
+    "qdot_hat",
+    "qddot_hat",
+    "e",
+    "s",
+    "tau",
+    "eta",
+    "sigma_hat_0",
+    "sigma_hat_1",
+    "sigma_hat_2",
+)
+(S_Q, S_QDOT, S_QD, S_Q_HAT, S_QDOT_HAT, S_QDDOT_HAT, S_E, S_S, S_TAU, S_ETA,
+ S_SIGMA_HAT) = range(11)
+N_SIGNALS = len(SIGNAL_NAMES)
+
+#: Run status codes.
+STATUS_OK, STATUS_DIVERGED = 0, 1
+STATUS_NAMES = {STATUS_OK: "ok", STATUS_DIVERGED: "diverged"}
+
+#: Structure tuple, ``structure[:]``: what every run of one kernel call shares.
+STRUCTURE_NAMES = ("plant", "trajectory", "controller", "feedback", "discretization", "memory",
+                   "caputo", "decimation")
+(K_PLANT, K_TRAJECTORY, K_CONTROLLER, K_FEEDBACK, K_DISCRETIZATION, K_MEMORY, K_CAPUTO,
+ K_DECIMATION) = range(len(STRUCTURE_NAMES))

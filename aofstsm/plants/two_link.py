@@ -1,0 +1,93 @@
+"""The paper's 2-DOF manipulator in closed form (SPEC §1, paper eq. 41 and Table 1).
+
+All functions are jitted and see only a parameter row ``p`` (float64, layout below), the joint
+state and preallocated outputs. They are the reference plant: the serial-arm plant that follows
+must reproduce them.
+
+Parameter row layout (``p[i]``):
+
+=====  ===================  ===========================================================
+index  name                 meaning
+=====  ===================  ===========================================================
+0      m1                   link 1 mass [kg]
+1      m2                   link 2 mass [kg]
+2      I1                   link 1 (rotor) inertia [kg m^2], added to M11 as printed
+3      I2                   link 2 (rotor) inertia [kg m^2], added to M22 as printed
+4      l1                   link 1 length [m]
+5      l2                   link 2 length [m]
+6      g                    gravity [m/s^2]
+7      gravity_as_printed   1.0: paper's ``cos q2`` in G1; 0.0: textbook ``cos q1`` (SPEC §1)
+8      disturbance_scale    multiplies the paper's d (1.0 = paper, 0.0 = none)
+=====  ===================  ===========================================================
+"""
+
+from __future__ import annotations
+
+import math
+
+from aofstsm._jit import njit
+
+N_JOINTS = 2
+PARAM_NAMES = ("m1", "m2", "I1", "I2", "l1", "l2", "g", "gravity_as_printed", "disturbance_scale")
+N_PARAMS = len(PARAM_NAMES)
+M1, M2, I1, I2, L1, L2, G, GRAVITY_AS_PRINTED, DISTURBANCE_SCALE = range(N_PARAMS)
+
+
+@njit
+def mass_matrix(p, q, M):
+    """Inertia matrix M(q) (SPEC §1), written into ``M`` (2, 2)."""
+    m2l1l2c = p[M2] * p[L1] * p[L2] * math.cos(q[1])
+    m2l2sq = p[M2] * p[L2] * p[L2]
+    M[0, 0] = (p[M1] + p[M2]) * p[L1] * p[L1] + m2l2sq + 2.0 * m2l1l2c + p[I1]
+    M[0, 1] = m2l2sq + m2l1l2c
+    M[1, 0] = M[0, 1]
+    M[1, 1] = m2l2sq + p[I2]
+
+
+@njit
+def coriolis_times_qdot(p, q, qdot, out):
+    """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (SPEC §1)."""
+    h = p[M2] * p[L1] * p[L2] * math.sin(q[1])
+    out[0] = -h * (2.0 * qdot[0] * qdot[1] + qdot[1] * qdot[1])
+    out[1] = h * qdot[0] * qdot[0]
+
+
+@njit
+def gravity(p, q, out):
+    """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (SPEC §1)."""
+    g = p[G]
+    c12 = math.cos(q[0] + q[1])
+    first = math.cos(q[1]) if p[GRAVITY_AS_PRINTED] != 0.0 else math.cos(q[0])
+    out[0] = (p[M1] + p[M2]) * g * p[L1] * first + p[M2] * g * p[L2] * c12
+    out[1] = p[M2] * g * p[L2] * c12
+
+
+@njit
+def disturbance(p, q, qdot, out):
+    """The paper's disturbance d = [0.5 q̇1 + sin 3q1, 1.3 q̇2 − sin 2q2], scaled (SPEC §1)."""
+    scale = p[DISTURBANCE_SCALE]
+    out[0] = scale * (0.5 * qdot[0] + math.sin(3.0 * q[0]))
+    out[1] = scale * (1.3 * qdot[1] - math.sin(2.0 * q[1]))
+
+
+@njit
+def bias_forces(p, q, qdot, out, work):
+    """C(q, q̇) q̇ + G(q) + d into ``out``: all but M q̈ in M q̈ + C q̇ + G + d = τ (eq. 41).
+
+    ``work`` is scratch of length 2, so that the step loop allocates nothing.
+    """
+    coriolis_times_qdot(p, q, qdot, out)
+    gravity(p, q, work)
+    out[0] += work[0]
+    out[1] += work[1]
+    disturbance(p, q, qdot, work)
+    out[0] += work[0]
+    out[1] += work[1]
+
+
+@njit
+def potential_energy(p, q):
+    """Potential energy for the textbook gravity (SPEC §1 energy check)."""
+    return (p[M1] + p[M2]) * p[G] * p[L1] * math.sin(q[0]) + p[M2] * p[G] * p[L2] * math.sin(
+        q[0] + q[1]
+    )

@@ -1,0 +1,109 @@
+"""Result objects: plain arrays for one run and for a batch.
+
+Conversion to pandas lives in :mod:`aofstsm.results` (imported only when asked for), so the
+engine never imports pandas.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator
+
+import numpy as np
+
+from aofstsm import metrics as met
+from aofstsm.config import RunConfig
+from aofstsm.kernels.layout import SIGNAL_NAMES
+
+
+@dataclass
+class Result:
+    """One run's outcome.
+
+    Attributes
+    ----------
+    config : RunConfig
+        The validated config that produced it.
+    status : {"ok", "diverged"}
+    t_stop : float
+        Time the run ended: T, or the time divergence was detected.
+    metrics : ndarray, shape (n_joints, N_METRICS)
+        Per-joint metrics, columns :data:`aofstsm.metrics.METRIC_NAMES` (SPEC §8).
+    t : ndarray, shape (n_records,), or None
+        Sample times of the time series (None when time series are off).
+    timeseries : ndarray, shape (n_records, n_joints, N_SIGNALS), or None
+        Signals :data:`aofstsm.kernels.layout.SIGNAL_NAMES` per sample and joint.
+    wall_time : float
+        Seconds of kernel time attributed to this run (its batch's time / batch size).
+    """
+
+    config: RunConfig
+    status: str
+    t_stop: float
+    metrics: np.ndarray
+    t: np.ndarray | None = None
+    timeseries: np.ndarray | None = None
+    wall_time: float = float("nan")
+
+    @property
+    def diverged(self) -> bool:
+        return self.status == "diverged"
+
+    @property
+    def overall(self) -> dict[str, float]:
+        """Overall metrics (joints combined, see :func:`aofstsm.metrics.overall`)."""
+        values = met.overall(self.metrics)
+        return dict(zip(met.METRIC_NAMES, map(float, values)))
+
+    def metric(self, name: str, joint: int | None = None) -> float:
+        """One metric, for a joint (0-based) or overall (``joint=None``)."""
+        if name not in met.METRIC_NAMES:
+            raise KeyError(f"metric {name!r} unknown; known: {list(met.METRIC_NAMES)}")
+        if joint is None:
+            return self.overall[name]
+        return float(self.metrics[joint, met.METRIC_NAMES.index(name)])
+
+    def signal(self, name: str) -> np.ndarray:
+        """A time-series signal, shape (n_records, n_joints)."""
+        if self.timeseries is None:
+            raise ValueError("this run kept no time series (output.timeseries = false)")
+        if name not in SIGNAL_NAMES:
+            raise KeyError(f"signal {name!r} unknown; known: {list(SIGNAL_NAMES)}")
+        return self.timeseries[:, :, SIGNAL_NAMES.index(name)]
+
+    def summary(self) -> dict:
+        """Flat dict: status, t_stop, overall and per-joint metrics (``rmse_after_j1`` ...)."""
+        row = {"status": self.status, "t_stop": self.t_stop, "seed": self.config.seed}
+        row.update(self.overall)
+        for i in range(self.metrics.shape[0]):
+            for m, name in enumerate(met.METRIC_NAMES):
+                row[f"{name}_j{i + 1}"] = float(self.metrics[i, m])
+        return row
+
+    def to_pandas(self, kind: str = "summary"):
+        """DataFrame of the summary row (``kind="summary"``) or the time series (long format)."""
+        from aofstsm import results
+
+        return results.to_frame([self], kind)
+
+
+@dataclass
+class BatchResult:
+    """Results of :func:`aofstsm.simulate_batch`, in the order of the configs."""
+
+    results: list[Result] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def __getitem__(self, index) -> Result:
+        return self.results[index]
+
+    def __iter__(self) -> Iterator[Result]:
+        return iter(self.results)
+
+    def to_pandas(self, kind: str = "summary"):
+        """DataFrame with one row per run (``"summary"``) or the long time series."""
+        from aofstsm import results
+
+        return results.to_frame(self.results, kind)
