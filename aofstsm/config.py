@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
-from typing import Any, Mapping, Sequence, Union
+from typing import Any
 
 from aofstsm.controllers import CONTROLLER_KINDS
 from aofstsm.fractional import MEMORY_KINDS
@@ -22,7 +23,7 @@ from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
 from aofstsm.plants import PLANT_KINDS
 from aofstsm.trajectories import TRAJECTORY_JOINTS, TRAJECTORY_KINDS
 
-PerJoint = Union[float, Sequence[float]]
+PerJoint = float | Sequence[float]
 
 
 class ConfigError(ValueError):
@@ -145,7 +146,7 @@ class RunConfig:
     T: float = 10.0
     seed: int = 0
 
-    def replace(self, **changes) -> "RunConfig":
+    def replace(self, **changes) -> RunConfig:
         """A copy with dotted-path changes, e.g. ``cfg.replace(**{"controller.beta": 0.5})``."""
         return replace(self, **changes)
 
@@ -158,7 +159,7 @@ class RunConfig:
         return int(round(self.T / self.dt))
 
 
-def replace(config, **changes):
+def replace(config, _prefix="", **changes):
     """``dataclasses.replace`` that accepts dotted paths into nested configs."""
     nested: dict[str, dict[str, Any]] = {}
     direct: dict[str, Any] = {}
@@ -171,9 +172,12 @@ def replace(config, **changes):
     names = {f.name for f in fields(config)}
     for key in list(nested) + list(direct):
         if key not in names:
-            raise ConfigError(key, changes.get(key), f"unknown key; known: {sorted(names)}")
+            value = changes.get(key, nested.get(key))
+            raise ConfigError(_prefix + key, value, f"unknown key; known: {sorted(names)}")
     for head, sub in nested.items():
-        direct[head] = replace(getattr(config, head), **sub)
+        if not is_dataclass(getattr(config, head)):
+            raise ConfigError(_prefix + head, sub, "a plain value, not a group of fields")
+        direct[head] = replace(getattr(config, head), _prefix=f"{_prefix}{head}.", **sub)
     return dataclasses.replace(config, **direct)
 
 
@@ -190,7 +194,11 @@ def _from_mapping(cls, data: Mapping, prefix: str):
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"{prefix}{key}", value, f"unknown key; known: {sorted(known)}")
-        default = known[key].default_factory() if known[key].default_factory is not dataclasses.MISSING else known[key].default
+        default = (
+            known[key].default_factory()
+            if known[key].default_factory is not dataclasses.MISSING
+            else known[key].default
+        )
         if is_dataclass(default):
             kwargs[key] = _from_mapping(type(default), value, f"{prefix}{key}.")
         else:
@@ -261,7 +269,9 @@ def _number(name, v, *, low=None, high=None, low_open=True, high_open=True, inte
     if high is not None:
         ok &= v < high if high_open else v <= high
     if not ok:
-        raise ConfigError(name, v, "must be" + _range_text(low, high, low_open, high_open).replace(",", "", 1))
+        raise ConfigError(
+            name, v, "must be" + _range_text(low, high, low_open, high_open).replace(",", "", 1)
+        )
     return float(v)
 
 
@@ -305,12 +315,18 @@ def sigma_rows(name, v, n):
     if isinstance(v, (list, tuple)) and len(v) == 3 and all(_is_number(x) for x in v):
         row = [_number(f"{name}[{c}]", x, low=0.0, low_open=False) for c, x in enumerate(v)]
         return [row] * n
-    if isinstance(v, (list, tuple)) and len(v) == n and all(isinstance(r, (list, tuple)) for r in v):
+    if (
+        isinstance(v, (list, tuple))
+        and len(v) == n
+        and all(isinstance(r, (list, tuple)) for r in v)
+    ):
         rows = []
         for i, r in enumerate(v):
             if len(r) != 3:
                 raise ConfigError(f"{name}[{i}]", r, "3 numbers [ς1, ς2, ς3]")
-            rows.append([_number(f"{name}[{i}][{c}]", x, low=0.0, low_open=False) for c, x in enumerate(r)])
+            rows.append(
+                [_number(f"{name}[{i}][{c}]", x, low=0.0, low_open=False) for c, x in enumerate(r)]
+            )
         return rows
     raise ConfigError(name, v, f"3 numbers, or {n} rows of 3 numbers (one row per joint)")
 
@@ -345,8 +361,11 @@ def validate(config: RunConfig) -> RunConfig:
     _choice("trajectory.kind", config.trajectory.kind, TRAJECTORY_KINDS)
     need = TRAJECTORY_JOINTS[config.trajectory.kind]
     if need and need != n:
-        raise ConfigError("trajectory.kind", config.trajectory.kind,
-                          f"defined for {need} joints, but the plant has {n}")
+        raise ConfigError(
+            "trajectory.kind",
+            config.trajectory.kind,
+            f"defined for {need} joints, but the plant has {n}",
+        )
 
     c = config.controller
     _choice("controller.kind", c.kind, CONTROLLER_KINDS)
@@ -383,8 +402,9 @@ def validate(config: RunConfig) -> RunConfig:
     ts = _number("noise.sample_time", nz.sample_time, low=0.0)
     hold = ts / dt
     if abs(hold - round(hold)) > 1e-9 * max(1.0, hold) or round(hold) < 1:
-        raise ConfigError("noise.sample_time", nz.sample_time,
-                          f"a positive whole multiple of dt = {dt}")
+        raise ConfigError(
+            "noise.sample_time", nz.sample_time, f"a positive whole multiple of dt = {dt}"
+        )
 
     mt = config.metrics
     _number("metrics.transient", mt.transient, low=0.0, low_open=False)

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numba
 import numpy as np
@@ -153,16 +153,35 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         observer_params[r, :, L.O_LAMBDA0 : L.O_LAMBDA2 + 1] = c.observer.lambdas
         initial_state[r, :, 0] = cfg._per_joint("plant.q0", c.plant.q0, n)
         initial_state[r, :, 1] = cfg._per_joint("plant.qdot0", c.plant.qdot0, n)
-    return KernelArgs(_structure_array(first), first.n_steps, float(first.dt), plant_params,
-                      run_params, run_ints, joint_gains, observer_params, initial_state,
-                      _n_records(first))
+    return KernelArgs(
+        _structure_array(first),
+        first.n_steps,
+        float(first.dt),
+        plant_params,
+        run_params,
+        run_ints,
+        joint_gains,
+        observer_params,
+        initial_state,
+        _n_records(first),
+    )
 
 
 def call_kernel(args: KernelArgs):
     """Run the batch kernel on packed arrays; returns (metrics, status, t_stop, timeseries)."""
     outputs = args.allocate_outputs()
-    run_batch(args.structure, args.n_steps, args.h, args.plant_params, args.run_params,
-              args.run_ints, args.joint_gains, args.observer_params, args.initial_state, *outputs)
+    run_batch(
+        args.structure,
+        args.n_steps,
+        args.h,
+        args.plant_params,
+        args.run_params,
+        args.run_ints,
+        args.joint_gains,
+        args.observer_params,
+        args.initial_state,
+        *outputs,
+    )
     return outputs
 
 
@@ -176,8 +195,11 @@ def ensure_compiled() -> CompileInfo:
         seconds = time.perf_counter() - start
         from_cache = sum(run_batch.stats.cache_hits.values()) > hits_before
         _compile_info = CompileInfo(seconds, from_cache)
-        log.info("kernel ready in %.2f s (%s)", seconds,
-                 "loaded from cache" if from_cache else "compiled")
+        log.debug(
+            "kernel ready in %.2f s (%s)",
+            seconds,
+            "loaded from cache" if from_cache else "compiled",
+        )
     return _compile_info
 
 
@@ -194,7 +216,9 @@ def _validate_all(configs: Iterable[cfg.RunConfig]) -> list[cfg.RunConfig]:
 
 
 def _chunks(indices: list[int], bytes_per_run: int) -> Iterable[list[int]]:
-    size = max(1, TIMESERIES_CHUNK_BYTES // max(1, bytes_per_run)) if bytes_per_run else len(indices)
+    size = (
+        max(1, TIMESERIES_CHUNK_BYTES // max(1, bytes_per_run)) if bytes_per_run else len(indices)
+    )
     for start in range(0, len(indices), size):
         yield indices[start : start + size]
 
@@ -222,8 +246,9 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     previous_threads = numba.get_num_threads()
     if threads is not None:
         if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
-            raise cfg.ConfigError("threads", threads,
-                                  f"an integer 1 <= threads <= {numba.config.NUMBA_NUM_THREADS}")
+            raise cfg.ConfigError(
+                "threads", threads, f"an integer 1 <= threads <= {numba.config.NUMBA_NUM_THREADS}"
+            )
         numba.set_num_threads(threads)
     results: list[Result | None] = [None] * len(configs)
     groups: dict[tuple, list[int]] = {}
@@ -238,7 +263,7 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
                 args = kernel_args([configs[i] for i in chunk])
                 metrics, status, t_stop, series = call_kernel(args)
                 wall = (time.perf_counter() - start) / len(chunk)
-                t = np.arange(args.n_records) * args.h * int(first.output.decimation)
+                t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h
                 for j, i in enumerate(chunk):
                     results[i] = Result(
                         config=configs[i],

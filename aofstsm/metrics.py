@@ -40,12 +40,24 @@ METRIC_NAMES = (
     "chattering",
 )
 N_METRICS = len(METRIC_NAMES)
-(RMSE, RMSE_AFTER, IAE, ISE, ITAE, MAX_E_AFTER, CONVERGENCE_TIME, EFFORT, PEAK_TAU,
- CHATTERING) = range(N_METRICS)
+(RMSE, RMSE_AFTER, IAE, ISE, ITAE, MAX_E_AFTER, CONVERGENCE_TIME, EFFORT, PEAK_TAU, CHATTERING) = (
+    range(N_METRICS)
+)
 
 # Accumulator layout (per joint).
-(A_SUM_E2, A_SUM_E2_AFTER, A_N_AFTER, A_IAE, A_ITAE, A_MAX_E_AFTER, A_LAST_VIOLATION, A_EFFORT,
- A_PEAK_TAU, A_TV_TAU, A_PREV_TAU) = range(11)
+(
+    A_SUM_E2,
+    A_SUM_E2_AFTER,
+    A_N_AFTER,
+    A_IAE,
+    A_ITAE,
+    A_MAX_E_AFTER,
+    A_LAST_VIOLATION,
+    A_EFFORT,
+    A_PEAK_TAU,
+    A_TV_TAU,
+    A_PREV_TAU,
+) = range(11)
 N_ACC = 11
 
 #: How the overall value of each metric combines the joints.
@@ -105,7 +117,9 @@ def finalize(acc, n_done, h, last_t, out):
     for i in range(n):
         out[i, RMSE] = math.sqrt(acc[i, A_SUM_E2] / n_done) if n_done > 0 else math.nan
         n_after = acc[i, A_N_AFTER]
-        out[i, RMSE_AFTER] = math.sqrt(acc[i, A_SUM_E2_AFTER] / n_after) if n_after > 0 else math.nan
+        out[i, RMSE_AFTER] = (
+            math.sqrt(acc[i, A_SUM_E2_AFTER] / n_after) if n_after > 0 else math.nan
+        )
         out[i, IAE] = acc[i, A_IAE]
         out[i, ISE] = acc[i, A_SUM_E2] * h
         out[i, ITAE] = acc[i, A_ITAE]

@@ -26,8 +26,9 @@ def mass_matrix(q, plant: PlantConfig | None = None) -> np.ndarray:
 def coriolis_times_qdot(q, qdot, plant: PlantConfig | None = None) -> np.ndarray:
     """C(q, q̇) q̇, shape (2,)."""
     out = np.empty(2)
-    two_link.coriolis_times_qdot(_row(plant), np.asarray(q, dtype=np.float64),
-                                 np.asarray(qdot, dtype=np.float64), out)
+    two_link.coriolis_times_qdot(
+        _row(plant), np.asarray(q, dtype=np.float64), np.asarray(qdot, dtype=np.float64), out
+    )
     return out
 
 

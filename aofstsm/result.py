@@ -6,8 +6,8 @@ engine never imports pandas.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator
 
 import numpy as np
 
@@ -53,7 +53,7 @@ class Result:
     def overall(self) -> dict[str, float]:
         """Overall metrics (joints combined, see :func:`aofstsm.metrics.overall`)."""
         values = met.overall(self.metrics)
-        return dict(zip(met.METRIC_NAMES, map(float, values)))
+        return dict(zip(met.METRIC_NAMES, map(float, values), strict=True))
 
     def metric(self, name: str, joint: int | None = None) -> float:
         """One metric, for a joint (0-based) or overall (``joint=None``)."""

@@ -7,7 +7,7 @@ one row per (run, sample, joint) with one column per signal.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd

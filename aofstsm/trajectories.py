@@ -2,7 +2,8 @@
 
 Kinds (``TRAJECTORY_KINDS``):
 
-- ``paper`` (2 joints): q_d = [0.5 sin 3t + 0.05 sin 6t, −0.2 cos 3t − 0.04 sin 6t − 0.2 cos 6t + 0.4].
+- ``paper`` (2 joints): q_d = [0.5 sin 3t + 0.05 sin 6t,
+  −0.2 cos 3t − 0.04 sin 6t − 0.2 cos 6t + 0.4].
 """
 
 from __future__ import annotations
@@ -37,7 +38,9 @@ def desired(kind, t, qd, qd_dot, qd_ddot):
 def desired_trajectory(t, kind="paper"):
     """q_d, q̇_d, q̈_d at the times ``t`` (array-level helper); each of shape (len(t), n)."""
     if kind not in TRAJECTORY_KINDS:
-        raise ValueError(f"trajectory kind = {kind!r} is not allowed: one of {sorted(TRAJECTORY_KINDS)}")
+        raise ValueError(
+            f"trajectory kind = {kind!r} is not allowed: one of {sorted(TRAJECTORY_KINDS)}"
+        )
     t = np.atleast_1d(np.asarray(t, dtype=np.float64))
     n = TRAJECTORY_JOINTS[kind]
     out = np.empty((3, t.size, n))

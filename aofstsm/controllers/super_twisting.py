@@ -49,8 +49,9 @@ def sliding_surface(e, edot, d_int, k1_bar, k2_bar):
 
 
 @njit
-def controller_step(kind, i, e, edot, q_hat, qdot_hat, qdd_d, d_int, d_der, gains, eta,
-                    sigma_hat, zeta, gamma, h):
+def controller_step(
+    kind, i, e, edot, q_hat, qdot_hat, qdd_d, d_int, d_der, gains, eta, sigma_hat, zeta, gamma, h
+):
     """Torque of joint ``i`` at this sample, and the Euler update of η_i and ς̂_i.
 
     Returns ``(tau_i, s_i)``. ``eta`` (n,) and ``sigma_hat`` (n, 3) are updated in place.

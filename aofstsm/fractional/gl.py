@@ -66,7 +66,9 @@ def weights_length(kind, n_steps, window_length):
 
 
 @njit
-def memory_step(kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, out_int, out_der):
+def memory_step(
+    kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, out_int, out_der
+):
     """Push sample ``x_k`` (one value per joint) and return both controller terms.
 
     Parameters

@@ -14,8 +14,16 @@ RUN_PARAM_NAMES = (
     "convergence_tol",
     "divergence_bound",
 )
-(R_BETA, R_NU, R_ZETA, R_GAMMA, R_NOISE_SIGMA, R_TRANSIENT, R_CONVERGENCE_TOL,
- R_DIVERGENCE_BOUND) = range(len(RUN_PARAM_NAMES))
+(
+    R_BETA,
+    R_NU,
+    R_ZETA,
+    R_GAMMA,
+    R_NOISE_SIGMA,
+    R_TRANSIENT,
+    R_CONVERGENCE_TOL,
+    R_DIVERGENCE_BOUND,
+) = range(len(RUN_PARAM_NAMES))
 
 #: Per-run integer parameters, ``run_ints[r, :]``.
 RUN_INT_NAMES = ("window_length", "noise_hold", "seed")
@@ -44,8 +52,9 @@ SIGNAL_NAMES = (
     "sigma_hat_1",
     "sigma_hat_2",
 )
-(S_Q, S_QDOT, S_QD, S_Q_HAT, S_QDOT_HAT, S_QDDOT_HAT, S_E, S_S, S_TAU, S_ETA,
- S_SIGMA_HAT) = range(11)
+(S_Q, S_QDOT, S_QD, S_Q_HAT, S_QDOT_HAT, S_QDDOT_HAT, S_E, S_S, S_TAU, S_ETA, S_SIGMA_HAT) = range(
+    11
+)
 N_SIGNALS = len(SIGNAL_NAMES)
 
 #: Run status codes.
@@ -53,7 +62,23 @@ STATUS_OK, STATUS_DIVERGED = 0, 1
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_DIVERGED: "diverged"}
 
 #: Structure tuple, ``structure[:]``: what every run of one kernel call shares.
-STRUCTURE_NAMES = ("plant", "trajectory", "controller", "feedback", "discretization", "memory",
-                   "caputo", "decimation")
-(K_PLANT, K_TRAJECTORY, K_CONTROLLER, K_FEEDBACK, K_DISCRETIZATION, K_MEMORY, K_CAPUTO,
- K_DECIMATION) = range(len(STRUCTURE_NAMES))
+STRUCTURE_NAMES = (
+    "plant",
+    "trajectory",
+    "controller",
+    "feedback",
+    "discretization",
+    "memory",
+    "caputo",
+    "decimation",
+)
+(
+    K_PLANT,
+    K_TRAJECTORY,
+    K_CONTROLLER,
+    K_FEEDBACK,
+    K_DISCRETIZATION,
+    K_MEMORY,
+    K_CAPUTO,
+    K_DECIMATION,
+) = range(len(STRUCTURE_NAMES))

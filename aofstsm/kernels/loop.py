@@ -35,9 +35,22 @@ from aofstsm.trajectories import desired
 
 
 @njit
-def simulate_run(r, structure, n_steps, h, plant_params, run_params, run_ints, joint_gains,
-                 observer_params, initial_state, out_metrics, out_status, out_t_stop,
-                 out_timeseries):
+def simulate_run(
+    r,
+    structure,
+    n_steps,
+    h,
+    plant_params,
+    run_params,
+    run_ints,
+    joint_gains,
+    observer_params,
+    initial_state,
+    out_metrics,
+    out_status,
+    out_t_stop,
+    out_timeseries,
+):
     """Simulate run ``r`` of the batch and write only its own output slots.
 
     Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
@@ -100,9 +113,12 @@ def simulate_run(r, structure, n_steps, h, plant_params, run_params, run_ints, j
     z = np.zeros((n, 3))
     red_c = np.empty((n, 3))
     for i in range(n):
-        c0, c1, c2 = red_gains(observer_params[r, i, L.O_L], observer_params[r, i, L.O_LAMBDA0],
-                               observer_params[r, i, L.O_LAMBDA1],
-                               observer_params[r, i, L.O_LAMBDA2])
+        c0, c1, c2 = red_gains(
+            observer_params[r, i, L.O_L],
+            observer_params[r, i, L.O_LAMBDA0],
+            observer_params[r, i, L.O_LAMBDA1],
+            observer_params[r, i, L.O_LAMBDA2],
+        )
         red_c[i, 0] = c0
         red_c[i, 1] = c1
         red_c[i, 2] = c2
@@ -158,16 +174,31 @@ def simulate_run(r, structure, n_steps, h, plant_params, run_params, run_ints, j
             for i in range(n):
                 x[i] -= x_first[i]
         # 4. D^{β−1} x_k and D^β x_k.
-        memory_step(memory_kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int,
-                    d_int, d_der)
+        memory_step(
+            memory_kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, d_int, d_der
+        )
         # 5. Controller.
         finite = True
         for i in range(n):
             e = q_hat[i] - qd[i]
             edot = qdot_hat[i] - qd_dot[i]
-            tau_i, s_i = controller_step(controller_kind, i, e, edot, q_hat[i], qdot_hat[i],
-                                         qd_ddot[i], d_int[i], d_der[i], gains, eta, sigma_hat,
-                                         zeta, gamma, h)
+            tau_i, s_i = controller_step(
+                controller_kind,
+                i,
+                e,
+                edot,
+                q_hat[i],
+                qdot_hat[i],
+                qd_ddot[i],
+                d_int[i],
+                d_der[i],
+                gains,
+                eta,
+                sigma_hat,
+                zeta,
+                gamma,
+                h,
+            )
             tau[i] = tau_i
             s[i] = s_i
             if not math.isfinite(tau_i):
@@ -217,11 +248,36 @@ def simulate_run(r, structure, n_steps, h, plant_params, run_params, run_ints, j
 
 
 @njit_parallel
-def run_batch(structure, n_steps, h, plant_params, run_params, run_ints, joint_gains,
-              observer_params, initial_state, out_metrics, out_status, out_t_stop,
-              out_timeseries):
+def run_batch(
+    structure,
+    n_steps,
+    h,
+    plant_params,
+    run_params,
+    run_ints,
+    joint_gains,
+    observer_params,
+    initial_state,
+    out_metrics,
+    out_status,
+    out_t_stop,
+    out_timeseries,
+):
     """Simulate every run of a batch in parallel; see :func:`simulate_run` for the arrays."""
     for r in numba.prange(plant_params.shape[0]):
-        simulate_run(r, structure, n_steps, h, plant_params, run_params, run_ints, joint_gains,
-                     observer_params, initial_state, out_metrics, out_status, out_t_stop,
-                     out_timeseries)
+        simulate_run(
+            r,
+            structure,
+            n_steps,
+            h,
+            plant_params,
+            run_params,
+            run_ints,
+            joint_gains,
+            observer_params,
+            initial_state,
+            out_metrics,
+            out_status,
+            out_t_stop,
+            out_timeseries,
+        )

@@ -1,0 +1,3 @@
+from aofstsm.cli import main
+
+main()

@@ -1,0 +1,2 @@
+power: 0.0
+sample_time: 0.001

@@ -1,0 +1,121 @@
+"""GL operators against closed forms (SPEC §5)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aofstsm.fractional import gl_operator, gl_weights, memory_step, window_truncation_error
+from aofstsm.fractional.gl import FULL, WINDOW, buffer_length, weights_length
+
+
+def exact_power(alpha, p, t):
+    """D^α t^p = Γ(p+1)/Γ(p+1−α) t^{p−α} (Riemann–Liouville, lower limit 0)."""
+    return math.gamma(p + 1) / math.gamma(p + 1 - alpha) * t ** (p - alpha)
+
+
+@pytest.mark.parametrize("alpha", [-0.9, -0.5, -0.1, 0.3, 0.7, 0.99])
+@pytest.mark.parametrize("p", [1.0, 2.0])
+def test_power_law_first_order_convergence(alpha, p):
+    errors, hs = [], []
+    for n in (64, 128, 256, 512, 1024, 2048):
+        h = 1.0 / n
+        t = np.arange(n + 1) * h
+        d = gl_operator(t**p, alpha, h)
+        errors.append(abs(d[-1] - exact_power(alpha, p, 1.0)))
+        hs.append(h)
+    order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
+    assert abs(order - 1.0) < 0.15, order
+    assert errors[-1] < 2e-3 * max(1.0, exact_power(alpha, p, 1.0))
+
+
+def test_weights_recursion_is_binomial():
+    # w_j = (−1)^j binom(α, j) = Γ(j − α)/(Γ(−α) Γ(j + 1)) for non-integer α.
+    alpha = 0.37
+    w = gl_weights(alpha, 30)
+    j = np.arange(30)
+    ref = np.array([math.gamma(k - alpha) / (math.gamma(-alpha) * math.gamma(k + 1)) for k in j])
+    np.testing.assert_allclose(w, ref, rtol=1e-12)
+
+
+@pytest.mark.parametrize("beta", [0.1, 0.5, 0.99])
+def test_full_memory_identity(beta):
+    h = 1e-3
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.normal(size=2000)) * 1e-2
+    integral = gl_operator(x, beta - 1.0, h)
+    derivative = gl_operator(x, beta, h)
+    via_identity = np.diff(np.concatenate([[0.0], integral])) / h
+    np.testing.assert_allclose(via_identity, derivative, rtol=1e-9, atol=1e-9)
+
+
+def _run_memory(kind, x, beta, h, window):
+    n_steps, n = x.shape
+    hist = np.zeros((n, buffer_length(kind, n_steps, window)))
+    nw = weights_length(kind, n_steps, window)
+    w_int = gl_weights(beta - 1.0, nw)
+    w_der = gl_weights(beta, nw)
+    prev = np.zeros(n)
+    out_int = np.empty((n_steps, n))
+    out_der = np.empty((n_steps, n))
+    for k in range(n_steps):
+        memory_step(
+            kind,
+            k,
+            x[k],
+            hist,
+            w_int,
+            w_der,
+            h ** (1 - beta),
+            h**-beta,
+            h,
+            prev,
+            out_int[k],
+            out_der[k],
+        )
+    return out_int, out_der
+
+
+@pytest.mark.parametrize("kind", [FULL, WINDOW])
+def test_step_memory_matches_array_operator(kind):
+    h, beta, window = 1e-3, 0.4, 50
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(300, 2))
+    d_int, d_der = _run_memory(kind, x, beta, h, window)
+    length = None if kind == FULL else window
+    for i in range(2):
+        np.testing.assert_allclose(
+            d_int[:, i], gl_operator(x[:, i], beta - 1, h, length), rtol=1e-10, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            d_der[:, i], gl_operator(x[:, i], beta, h, length), rtol=1e-9, atol=1e-9
+        )
+
+
+@pytest.mark.parametrize("alpha, documented", [(-0.5, 0.68), (-0.9, 0.87)])
+def test_window_error_on_constant_is_as_documented(alpha, documented):
+    # SPEC §5: constant signal, t = 10 s, L = 1000, h = 1e-3.
+    h, n = 1e-3, 10001
+    x = np.ones(n)
+    full = gl_operator(x, alpha, h)[-1]
+    window = gl_operator(x, alpha, h, window_length=1000)[-1]
+    exact = 10.0 ** (-alpha) / math.gamma(1 - alpha)
+    assert abs(full - exact) / exact < 1e-3  # full memory is right
+    error = abs(full - window) / abs(full)
+    assert error == pytest.approx(documented, abs=0.01)
+    assert error == pytest.approx(window_truncation_error(alpha, 1000, n), rel=1e-9)
+
+
+def test_caputo_subtracts_initial_value():
+    h = 1e-3
+    t = np.arange(1001) * h
+    x = 3.0 + t
+    caputo = gl_operator(x, 0.5, h, caputo=True)
+    np.testing.assert_allclose(caputo[-1], exact_power(0.5, 1.0, 1.0), rtol=2e-3)
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="h = "):
+        gl_operator(np.ones(3), 0.5, 0.0)
+    with pytest.raises(ValueError, match="window_length"):
+        gl_operator(np.ones(3), 0.5, 1e-3, window_length=0)
