@@ -80,6 +80,14 @@ class ControllerConfig:
     gamma: float = 0.01
     #: ς̂(0) for AOFSTSM, or the fixed bound ς for OFSTSM; 3 values, or n rows of 3.
     sigma_hat0: Sequence = (2.0, 2.0, 2.0)
+    #: FONFTSM only (a reconstruction, SPEC §6): exponent γ1 > 1 of its first surface term.
+    gamma1: float = 1.5
+    #: FONFTSM only: exponent 0 < γ2 < 1 of its second term; None = ν ("same as proposed").
+    gamma2: float | None = None
+    #: FONFTSM only: reaching-law exponent 0 < ρ < 1 of K̂2 sig(s)^ρ.
+    rho: float = 0.5
+    #: FONFTSM only: adaptation rate μ ≥ 0 of K̂2; None = γ ("same as proposed").
+    mu: float | None = None
 
 
 @dataclass(frozen=True)
@@ -376,6 +384,12 @@ def validate(config: RunConfig) -> RunConfig:
     _number("controller.zeta", c.zeta, low=0.0, low_open=False)
     _number("controller.gamma", c.gamma, low=0.0, low_open=False)
     sigma_rows("controller.sigma_hat0", c.sigma_hat0, n)
+    _number("controller.gamma1", c.gamma1, low=1.0)
+    if c.gamma2 is not None:
+        _number("controller.gamma2", c.gamma2, low=0.0, high=1.0)
+    _number("controller.rho", c.rho, low=0.0, high=1.0)
+    if c.mu is not None:
+        _number("controller.mu", c.mu, low=0.0, low_open=False)
 
     o = config.observer
     _choice("observer.feedback", o.feedback, FEEDBACK_KINDS)

@@ -143,6 +143,10 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         run_params[r, L.R_TRANSIENT] = c.metrics.transient
         run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
         run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
+        run_params[r, L.R_GAMMA1] = ct.gamma1
+        run_params[r, L.R_GAMMA2] = ct.nu if ct.gamma2 is None else ct.gamma2
+        run_params[r, L.R_RHO] = ct.rho
+        run_params[r, L.R_MU] = ct.gamma if ct.mu is None else ct.mu
         run_ints[r, L.I_WINDOW] = c.memory.window_length
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed

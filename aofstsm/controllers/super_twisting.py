@@ -11,7 +11,8 @@ Per joint i, with e = q̂ − q_d, ė = q̂̇ − q̇_d, x = sig(e)^ν and the f
     ς̂̇_i = 0 if |s| ≤ ζ else −γ Ξ ½[(4k2 + k1²) sign(s) − k1 η / |s|^{1/2}]   (eq. 34)
 
 Kinds (``CONTROLLER_KINDS``): ``aofstsm`` adapts ς̂ (the proposed method); ``ofstsm`` holds ς̂ at
-the known bound ς (Sect. 4.1, model-based). η and ς̂ advance by explicit Euler from the sample at
+the known bound ς (Sect. 4.1, model-based); ``fonftsm`` is the comparison controller, in
+:mod:`aofstsm.controllers.fonftsm`. η and ς̂ advance by explicit Euler from the sample at
 the start of the step (SPEC §2).
 
 Per-joint gain row layout (``gains[i, :]``): k1_bar, k2_bar, k1, k2, N, sigma_0, sigma_1, sigma_2
@@ -24,8 +25,8 @@ import math
 
 from aofstsm._jit import njit
 
-CONTROLLER_KINDS = {"aofstsm": 0, "ofstsm": 1}
-AOFSTSM, OFSTSM = 0, 1
+CONTROLLER_KINDS = {"aofstsm": 0, "ofstsm": 1, "fonftsm": 2}
+AOFSTSM, OFSTSM, FONFTSM = 0, 1, 2
 JOINT_GAIN_NAMES = ("k1_bar", "k2_bar", "k1", "k2", "N", "sigma_0", "sigma_1", "sigma_2")
 N_JOINT_GAINS = len(JOINT_GAIN_NAMES)
 K1_BAR, K2_BAR, K1, K2, N_GAIN, SIGMA0 = 0, 1, 2, 3, 4, 5

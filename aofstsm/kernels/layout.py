@@ -13,6 +13,10 @@ RUN_PARAM_NAMES = (
     "transient",
     "convergence_tol",
     "divergence_bound",
+    "gamma1",
+    "gamma2",
+    "rho",
+    "mu",
 )
 (
     R_BETA,
@@ -23,6 +27,10 @@ RUN_PARAM_NAMES = (
     R_TRANSIENT,
     R_CONVERGENCE_TOL,
     R_DIVERGENCE_BOUND,
+    R_GAMMA1,
+    R_GAMMA2,
+    R_RHO,
+    R_MU,
 ) = range(len(RUN_PARAM_NAMES))
 
 #: Per-run integer parameters, ``run_ints[r, :]``.
@@ -51,10 +59,12 @@ SIGNAL_NAMES = (
     "sigma_hat_0",
     "sigma_hat_1",
     "sigma_hat_2",
+    "tde",
+    "k2_hat",
 )
-(S_Q, S_QDOT, S_QD, S_Q_HAT, S_QDOT_HAT, S_QDDOT_HAT, S_E, S_S, S_TAU, S_ETA, S_SIGMA_HAT) = range(
-    11
-)
+S_Q, S_QDOT, S_QD, S_Q_HAT, S_QDOT_HAT, S_QDDOT_HAT, S_E, S_S, S_TAU, S_ETA = range(10)
+S_SIGMA_HAT = 10  # three columns: sigma_hat_0 .. sigma_hat_2
+S_TDE, S_K2_HAT = 13, 14
 N_SIGNALS = len(SIGNAL_NAMES)
 
 #: Run status codes.

@@ -7,7 +7,7 @@ the start of the step:
 2. estimate q̂, q̂̇ (SF: y_k and the true q̇; OF: the differentiator's z0, z1, SPEC §4);
 3. q_d, q̇_d, q̈_d (closed form), e = q̂ − q_d, ė = q̂̇ − q̇_d, x = sig(e)^ν;
 4. fractional memory: D^{β−1} x_k and D^β x_k (SPEC §5);
-5. controller: torque, then Euler updates of η and ς̂ (SPEC §6);
+5. controller: torque, then Euler updates of η and ς̂, or FONFTSM's K̂2 (SPEC §6);
 6. metrics and time series from the true state;
 7. the differentiator advances with y_k; the plant advances by RK4 with τ held (SPEC §2);
 8. divergence check: non-finite state or |q| > bound stops the run and flags it.
@@ -25,7 +25,8 @@ import numpy as np
 
 from aofstsm import metrics
 from aofstsm._jit import njit, njit_parallel
-from aofstsm.controllers.super_twisting import controller_step, sig
+from aofstsm.controllers.fonftsm import fonftsm_step
+from aofstsm.controllers.super_twisting import FONFTSM, K2, controller_step, sig
 from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import rk4_step
@@ -80,6 +81,12 @@ def simulate_run(
     transient = run_params[r, L.R_TRANSIENT]
     tol = run_params[r, L.R_CONVERGENCE_TOL]
     bound = run_params[r, L.R_DIVERGENCE_BOUND]
+    fonftsm = controller_kind == FONFTSM
+    # FONFTSM's surface has two fractional terms, sig(e)^γ1 and sig(e)^γ2 (γ2 = ν for AOFSTSM).
+    exponent1 = run_params[r, L.R_GAMMA1] if fonftsm else nu
+    exponent2 = run_params[r, L.R_GAMMA2]
+    rho = run_params[r, L.R_RHO]
+    mu = run_params[r, L.R_MU]
     window_length = run_ints[r, L.I_WINDOW]
     noise_hold = run_ints[r, L.I_NOISE_HOLD]
 
@@ -97,11 +104,20 @@ def simulate_run(
     qd = np.empty(n)
     qd_dot = np.empty(n)
     qd_ddot = np.empty(n)
+    qdot_prev = np.empty(n)
     x = np.empty(n)
     x_first = np.zeros(n)
     d_int = np.empty(n)
     d_der = np.empty(n)
     prev_int = np.zeros(n)
+    n2 = n if fonftsm else 0
+    x2 = np.empty(n2)
+    x2_first = np.zeros(n2)
+    d_int2 = np.zeros(n)
+    d_der2 = np.zeros(n)
+    prev_int2 = np.zeros(n2)
+    k2_hat = np.empty(n)
+    tde = np.zeros(n)
     tau = np.zeros(n)
     s = np.zeros(n)
     e_true = np.empty(n)
@@ -110,6 +126,8 @@ def simulate_run(
     for i in range(n):
         for c in range(3):
             sigma_hat[i, c] = gains[i, 5 + c]
+        k2_hat[i] = gains[i, K2]
+        qdot_prev[i] = qdot[i]
     z = np.zeros((n, 3))
     red_c = np.empty((n, 3))
     for i in range(n):
@@ -123,6 +141,7 @@ def simulate_run(
         red_c[i, 1] = c1
         red_c[i, 2] = c2
     hist = np.zeros((n, buffer_length(memory_kind, n_steps, window_length)))
+    hist2 = np.zeros((n2, buffer_length(memory_kind, n_steps, window_length) if fonftsm else 0))
     n_weights = weights_length(memory_kind, n_steps, window_length)
     w_int = gl_weights(beta - 1.0, n_weights)
     w_der = gl_weights(beta, n_weights if memory_kind != 0 else 0)
@@ -163,42 +182,85 @@ def simulate_run(
             for i in range(n):
                 q_hat[i] = y[i]
                 qdot_hat[i] = qdot[i]
+                # Acceleration under the previous torque (used by FONFTSM's TDE).
+                qddot_hat[i] = (qdot[i] - qdot_prev[i]) / h
+                qdot_prev[i] = qdot[i]
         # 3. Errors and the fractional memory's input.
         desired(trajectory_kind, t, qd, qd_dot, qd_ddot)
         for i in range(n):
-            x[i] = sig(q_hat[i] - qd[i], nu)
+            x[i] = sig(q_hat[i] - qd[i], exponent1)
+        for i in range(n2):
+            x2[i] = sig(q_hat[i] - qd[i], exponent2)
         if caputo:
             if k == 0:
                 for i in range(n):
                     x_first[i] = x[i]
+                for i in range(n2):
+                    x2_first[i] = x2[i]
             for i in range(n):
                 x[i] -= x_first[i]
+            for i in range(n2):
+                x2[i] -= x2_first[i]
         # 4. D^{β−1} x_k and D^β x_k.
         memory_step(
             memory_kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, d_int, d_der
         )
+        if fonftsm:
+            memory_step(
+                memory_kind,
+                k,
+                x2,
+                hist2,
+                w_int,
+                w_der,
+                scale_int,
+                scale_der,
+                h,
+                prev_int2,
+                d_int2,
+                d_der2,
+            )
         # 5. Controller.
         finite = True
         for i in range(n):
             e = q_hat[i] - qd[i]
             edot = qdot_hat[i] - qd_dot[i]
-            tau_i, s_i = controller_step(
-                controller_kind,
-                i,
-                e,
-                edot,
-                q_hat[i],
-                qdot_hat[i],
-                qd_ddot[i],
-                d_int[i],
-                d_der[i],
-                gains,
-                eta,
-                sigma_hat,
-                zeta,
-                gamma,
-                h,
-            )
+            if fonftsm:
+                tau_i, s_i, tde_i = fonftsm_step(
+                    i,
+                    edot,
+                    qd_ddot[i],
+                    d_int[i],
+                    d_der[i],
+                    d_int2[i],
+                    d_der2[i],
+                    qddot_hat[i],
+                    tau[i],
+                    gains,
+                    k2_hat,
+                    mu,
+                    rho,
+                    h,
+                )
+                tde[i] = tde_i
+            else:
+                tau_i, s_i = controller_step(
+                    controller_kind,
+                    i,
+                    e,
+                    edot,
+                    q_hat[i],
+                    qdot_hat[i],
+                    qd_ddot[i],
+                    d_int[i],
+                    d_der[i],
+                    gains,
+                    eta,
+                    sigma_hat,
+                    zeta,
+                    gamma,
+                    h,
+                )
             tau[i] = tau_i
             s[i] = s_i
             if not math.isfinite(tau_i):
@@ -223,6 +285,8 @@ def simulate_run(
                 row[i, L.S_ETA] = eta[i]
                 for c in range(3):
                     row[i, L.S_SIGMA_HAT + c] = sigma_hat[i, c]
+                row[i, L.S_TDE] = tde[i]
+                row[i, L.S_K2_HAT] = k2_hat[i]
         if not finite:
             status = L.STATUS_DIVERGED
             break

@@ -11,3 +11,8 @@ N: 0.1
 zeta: 2.0
 gamma: 0.01
 sigma_hat0: [2.0, 2.0, 2.0]
+# FONFTSM-only settings (unused by this controller; see fonftsm.yaml)
+gamma1: 1.5
+gamma2: null
+rho: 0.5
+mu: null
