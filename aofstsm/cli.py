@@ -24,8 +24,12 @@ CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 def to_run_config(cfg: DictConfig) -> RunConfig:
     """Hydra's composed config → validated :class:`RunConfig` (raises :class:`ConfigError`)."""
-    data = OmegaConf.to_container(cfg, resolve=True)
-    data.pop("hydra", None)
+    data = {}
+    for key in cfg:
+        if key in ("hydra", "study"):  # Hydra's own node; a study's settings (aofstsm.study)
+            continue
+        node = cfg[key]
+        data[key] = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
     return validate(from_dict(data))
 
 

@@ -8,6 +8,7 @@ defaults:
   - memory: full
   - noise: none
   - _self_
+  - experiment: null   # presets in conf/experiment/ come last so they can set anything
 
 trajectory:
   kind: paper          # q_d of Sect. 5.1, closed-form derivatives
@@ -24,3 +25,6 @@ output:
 dt: 0.001              # fixed step [s] (paper: RK, 0.001 s)
 T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
+
+# Set by conf/experiment/* presets: a study of several runs, figures and a report.
+study: null

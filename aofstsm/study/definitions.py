@@ -1,0 +1,113 @@
+"""From a ``conf/experiment/`` preset to labelled, validated runs."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import OmegaConf
+
+from aofstsm.cli import CONF_DIR, to_run_config
+from aofstsm.config import RunConfig
+
+#: Short names for swept keys in run labels.
+_PRETTY_VALUES = {
+    ("controller", "aofstsm"): "AOFSTSM",
+    ("controller", "ofstsm"): "OFSTSM",
+    ("controller", "fonftsm"): "FONFTSM",
+    ("observer", "state"): "SF",
+    ("observer", "output"): "OF",
+    ("noise", "none"): "no noise",
+    ("noise", "paper"): "noise",
+}
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """One run of a study: its label, the overrides that make it, its config and axis level."""
+
+    label: str
+    case: str
+    overrides: tuple[str, ...]
+    config: RunConfig
+    axis: str | None = None
+    level: float | None = None
+
+
+def _compose(overrides, with_hydra=False):
+    """Compose ``conf/`` with overrides, inside or outside a running Hydra app."""
+    kwargs = {"config_name": "config", "overrides": list(overrides),
+              "return_hydra_config": with_hydra}
+    if GlobalHydra.instance().is_initialized():
+        return compose(**kwargs)
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        return compose(**kwargs)
+
+
+def _sweep_values(key: str, value: str) -> list[str]:
+    parsed = OverridesParser.create().parse_overrides([f"{key}={value}"])[0]
+    if parsed.is_sweep_override():
+        return [str(v) for v in parsed.sweep_string_iterator()]
+    return [parsed.get_value_element_as_str()]
+
+
+def _label(pairs) -> str:
+    parts = []
+    controller = observer = None
+    for key, value in pairs:
+        if key == "controller":
+            controller = _PRETTY_VALUES.get((key, value), value)
+        elif key == "observer":
+            observer = _PRETTY_VALUES.get((key, value), value)
+        elif (key, value) in _PRETTY_VALUES:
+            parts.append(_PRETTY_VALUES[(key, value)])
+        else:
+            name = key.split(".")[-1].replace("beta", "β").replace("nu", "ν")
+            parts.append(f"{name} = {value}")
+    head = " ".join(x for x in (controller, f"({observer})" if observer else None) if x)
+    return ", ".join(x for x in [head, *parts] if x) or "run"
+
+
+def study_settings(name: str, overrides=()) -> dict:
+    """The ``study`` node of a preset, as plain data."""
+    cfg = _compose([f"experiment={name}", *overrides])
+    if cfg.get("study") is None:
+        raise ValueError(f"experiment = {name!r} is not a study preset (it sets no 'study' node)")
+    return OmegaConf.to_container(cfg.study, resolve=True)
+
+
+def expand_study(name: str, overrides=()) -> list[StudyRun]:
+    """Every run of study ``name`` with the user's ``overrides`` applied to each.
+
+    A preset lists its runs either as a ``hydra.sweeper.params`` grid (the same grid a
+    ``--multirun`` would launch) or as ``study.cases`` (label → overrides) crossed with each of
+    ``study.axes`` (keys scaled by levels).
+    """
+    base = [f"experiment={name}", *overrides]
+    cfg = _compose(base, with_hydra=True)
+    settings = OmegaConf.to_container(cfg.study, resolve=True) if cfg.get("study") else None
+    if settings is None:
+        raise ValueError(f"experiment = {name!r} is not a study preset (it sets no 'study' node)")
+    runs: list[StudyRun] = []
+    if settings.get("cases"):
+        for case, case_overrides in settings["cases"].items():
+            for axis, spec in settings.get("axes", {}).items():
+                for level in spec["levels"]:
+                    extra = [f"{k}={b * level!r}" for k, b in zip(spec["keys"], spec["base"],
+                                                                 strict=True)]
+                    ov = (*base, *case_overrides, *extra)
+                    runs.append(StudyRun(f"{case}, {axis} = {level}", case, ov,
+                                         to_run_config(_compose(ov)), axis, float(level)))
+        return runs
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) or {}
+    keys = list(params)
+    values = [_sweep_values(k, str(params[k])) for k in keys]
+    for combo in itertools.product(*values):
+        pairs = list(zip(keys, combo, strict=True))
+        ov = (*base, *(f"{k}={v}" for k, v in pairs))
+        label = _label(pairs)
+        runs.append(StudyRun(label, label, ov, to_run_config(_compose(ov))))
+    return runs

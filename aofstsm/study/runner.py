@@ -1,0 +1,151 @@
+"""Run a study: one batch, Parquet results, figures, the metrics table."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from aofstsm import __version__
+from aofstsm.engine import simulate_batch
+from aofstsm.metrics import METRIC_NAMES
+from aofstsm.results import to_frame
+from aofstsm.study import figures
+from aofstsm.study.definitions import expand_study, study_settings
+
+#: Columns of the metrics table (SPEC §8), overall values; per-joint RMSE follows.
+TABLE_METRICS = ("rmse_after", "max_abs_e_after", "convergence_time", "chattering",
+                 "control_effort", "peak_torque")
+
+
+@dataclass
+class StudyOutcome:
+    """What a study produced: its table and the files it wrote."""
+
+    name: str
+    table: pd.DataFrame
+    files: list[Path] = field(default_factory=list)
+    children: list[StudyOutcome] = field(default_factory=list)
+
+
+def write_parquet(frame: pd.DataFrame, path: Path, metadata: dict | None = None) -> Path:
+    """Write ``frame`` to ``path`` through a temporary name and a rename (no half files)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    for key, value in (metadata or {}).items():
+        meta[f"aofstsm.{key}".encode()] = json.dumps(value, default=str).encode()
+    table = table.replace_schema_metadata(meta)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def write_text(text: str, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def metrics_table(name: str, runs, results) -> pd.DataFrame:
+    """One row per run: study, label, case, axis/level, status and the SPEC §8 metrics."""
+    rows = []
+    for run, res in zip(runs, results, strict=True):
+        c = run.config
+        row = {
+            "experiment": name,
+            "label": run.label,
+            "case": run.case,
+            "controller": c.controller.kind,
+            "feedback": "SF" if c.observer.feedback == "state" else "OF",
+            "beta": c.controller.beta,
+            "noise_power": c.noise.power,
+            "axis": run.axis,
+            "level": run.level,
+            "status": res.status,
+            "t_stop": res.t_stop,
+        }
+        overall = res.overall
+        for m in TABLE_METRICS:
+            row[m] = overall[m]
+        for j in range(res.metrics.shape[0]):
+            row[f"rmse_after_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index("rmse_after")])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def markdown_table(table: pd.DataFrame, columns=None) -> str:
+    """A Markdown table from a DataFrame (numbers to 4 significant digits)."""
+    columns = list(columns or table.columns)
+
+    def fmt(v):
+        if isinstance(v, float | np.floating):
+            return "–" if not np.isfinite(v) else f"{v:.4g}"
+        return "" if v is None else str(v)
+
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for _, row in table[columns].iterrows():
+        lines.append("| " + " | ".join(fmt(row[c]) for c in columns) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def run_study(name: str, overrides=(), output_dir: str | Path = "results", threads=None,
+              log=print) -> StudyOutcome:
+    """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
+    ``output_dir``: ``summary.parquet``, ``timeseries.parquet`` (when figures need it),
+    ``table.parquet``, ``table.md`` and figures as PNG + PDF.
+
+    ``overrides`` (Hydra grammar, e.g. ``["T=2"]``) apply to every run.
+    """
+    output_dir = Path(output_dir)
+    settings = study_settings(name, overrides)
+    if settings.get("include"):
+        children = [run_study(sub, overrides, output_dir / sub, threads, log)
+                    for sub in settings["include"]]
+        table = pd.concat([c.table for c in children], ignore_index=True)
+        files = [write_parquet(table, output_dir / "table.parquet", {"study": name}),
+                 write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md")]
+        return StudyOutcome(name, table, files, children)
+
+    needs_series = any(f != "robustness" for f in settings.get("figures", []))
+    if not needs_series:
+        overrides = (*overrides, "output.timeseries=false")
+    runs = expand_study(name, overrides)
+    start = time.perf_counter()
+    batch = simulate_batch([r.config for r in runs], threads=threads)
+    wall = time.perf_counter() - start
+    n_div = sum(r.diverged for r in batch)
+    log(f"{name}: {len(runs)} runs in {wall:.2f} s ({n_div} diverged) -> {output_dir}")
+    meta = {"study": name, "overrides": list(overrides), "version": __version__}
+    summary = to_frame(list(batch), "summary")
+    summary.insert(1, "label", [r.label for r in runs])
+    files = [write_parquet(summary, output_dir / "summary.parquet", meta)]
+    if needs_series:
+        series = to_frame(list(batch), "timeseries")
+        files.append(write_parquet(series, output_dir / "timeseries.parquet", meta))
+    table = metrics_table(name, runs, batch)
+    files.append(write_parquet(table, output_dir / "table.parquet", meta))
+    files.append(write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md"))
+    title = settings.get("title", name)
+    for fig in settings.get("figures", []):
+        path = output_dir / f"{name}_{fig}"
+        if fig == "robustness":
+            files += figures.robustness(table, settings["axes"], path, title)
+        else:
+            files += getattr(figures, fig)(runs, list(batch), path, title)
+    return StudyOutcome(name, table, files)
+
+
+_MD_COLUMNS = ("experiment", "label", "status", "rmse_after", "rmse_after_j1", "rmse_after_j2",
+               "max_abs_e_after", "convergence_time", "chattering", "control_effort",
+               "peak_torque")

@@ -1,0 +1,17 @@
+# @package _global_
+# The paper's whole Section 5 in one go (the README's first command):
+#   aofstsm experiment=paper
+# runs fig2_beta, figs3_5_clean, figs6_8_noise and robustness, and writes their Parquet
+# results, figures (PNG + PDF), the metrics table (Parquet + Markdown) and REPORT.md.
+# As a --multirun it is the grid covering all of them (24 jobs).
+study:
+  name: paper
+  title: "AOFSTSM paper, Section 5, reproduced"
+  include: [fig2_beta, figs3_5_clean, figs6_8_noise, robustness]
+hydra:
+  sweeper:
+    params:
+      controller: aofstsm,fonftsm
+      observer: state,output
+      noise: none,paper
+      controller.beta: 0.1,0.5,0.99
