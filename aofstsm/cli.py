@@ -29,7 +29,8 @@ def to_run_config(cfg: DictConfig) -> RunConfig:
         if key in ("hydra", "study"):  # Hydra's own node; a study's settings (aofstsm.study)
             continue
         node = cfg[key]
-        data[key] = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+        is_node = OmegaConf.is_config(node)
+        data[key] = OmegaConf.to_container(node, resolve=True) if is_node else node
     return validate(from_dict(data))
 
 
@@ -64,20 +65,46 @@ def run_job(config: RunConfig, out=print):
     return result
 
 
+def run_study_job(name: str, overrides, output_dir, out=print):
+    """Run a ``conf/experiment/`` study (``aofstsm experiment=NAME``) into ``output_dir``."""
+    from aofstsm.engine import ensure_compiled
+    from aofstsm.study import run_study
+
+    info = ensure_compiled()
+    out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
+    start = time.perf_counter()
+    outcome = run_study(name, overrides, output_dir, log=out)
+    table = outcome.table
+    out(
+        f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "
+        f"{time.perf_counter() - start:.1f} s"
+    )
+    report = Path(output_dir) / "REPORT.md"
+    if report.exists():
+        out(f"report: {report}")
+    return outcome
+
+
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="config")
 def _hydra_main(cfg: DictConfig):
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hydra_cfg = HydraConfig.get()
     try:
         config = to_run_config(cfg)
     except ConfigError as err:
         print(f"aofstsm: invalid config: {err}", file=sys.stderr)
         sys.exit(2)
-    run_job(config)
-    try:
-        from hydra.core.hydra_config import HydraConfig
-
-        print(f"outputs: {HydraConfig.get().runtime.output_dir}")
-    except ValueError:
-        pass
+    output_dir = hydra_cfg.runtime.output_dir
+    # A study preset in a single run runs the whole study; inside --multirun each job is one run.
+    if cfg.get("study") is not None and hydra_cfg.mode != RunMode.MULTIRUN:
+        name = cfg.study.name
+        overrides = [o for o in hydra_cfg.overrides.task if not o.startswith("experiment=")]
+        run_study_job(name, overrides, output_dir)
+    else:
+        run_job(config)
+    print(f"outputs: {output_dir}")
 
 
 def main():

@@ -12,15 +12,26 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from aofstsm.config import flatten
+from aofstsm.config import PER_JOINT_FIELDS, _per_joint, flatten
 from aofstsm.kernels.layout import SIGNAL_NAMES
 from aofstsm.result import Result
 
 
 def summary_row(result: Result, run_id: int) -> dict:
+    """One flat row: config fields (per-joint ones as ``key.j1``, ``key.j2`` ... so every column
+    has one type whether a run gave a scalar or a list), then status and metrics."""
     row = {"run_id": run_id}
+    n = result.metrics.shape[0]
     for key, value in flatten(result.config).items():
-        row[key] = str(value) if isinstance(value, list) else value
+        if key in PER_JOINT_FIELDS:
+            for j, v in enumerate(_per_joint(key, value, n)):
+                row[f"{key}.j{j + 1}"] = v
+        elif isinstance(value, list):
+            row[key] = str(value)
+        elif value is None:
+            row[key] = float("nan")
+        else:
+            row[key] = value
     row.update(result.summary())
     row["wall_time"] = result.wall_time
     return row

@@ -43,8 +43,7 @@ def test_fonftsm_uses_two_exponents_and_adapts_k2(compiled):
     r = aofstsm.simulate(FONFTSM_SF)
     k2_hat = r.signal("k2_hat")
     # K̂2(0) = k2 ("same as the proposed method"), recorded after its first Euler step μ h |s|.
-    np.testing.assert_allclose(k2_hat[0], 10.0 + 0.01 * 1e-3 * np.abs(r.signal("s")[0]),
-                               rtol=1e-14)
+    np.testing.assert_allclose(k2_hat[0], 10.0 + 0.01 * 1e-3 * np.abs(r.signal("s")[0]), rtol=1e-14)
     assert np.all(np.diff(k2_hat, axis=0) >= 0) and np.all(k2_hat[-1] > 10.0)
     other = aofstsm.simulate(FONFTSM_SF.replace(**{"controller.gamma1": 1.9}))
     assert not np.array_equal(other.signal("tau"), r.signal("tau"))
@@ -56,8 +55,15 @@ def test_fonftsm_defaults_follow_the_proposed_method(compiled):
     np.testing.assert_array_equal(a.metrics, b.metrics)
 
 
-@pytest.mark.parametrize("key, value", [("controller.gamma1", 0.9), ("controller.gamma2", 1.0),
-                                        ("controller.rho", 0.0), ("controller.mu", -1.0)])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("controller.gamma1", 0.9),
+        ("controller.gamma2", 1.0),
+        ("controller.rho", 0.0),
+        ("controller.mu", -1.0),
+    ],
+)
 def test_fonftsm_settings_are_validated(key, value):
     with pytest.raises(aofstsm.ConfigError, match=key):
         aofstsm.validate(FONFTSM_SF.replace(**{key: value}))

@@ -26,8 +26,9 @@ from aofstsm.controllers.super_twisting import K1, K1_BAR, K2_BAR, N_GAIN, sig
 
 
 @njit
-def fonftsm_step(i, edot, qdd_d, d_int1, d_der1, d_int2, d_der2, qddot_prev, tau_prev, gains,
-                 k2_hat, mu, rho, h):
+def fonftsm_step(
+    i, edot, qdd_d, d_int1, d_der1, d_int2, d_der2, qddot_prev, tau_prev, gains, k2_hat, mu, rho, h
+):
     """Torque of joint ``i``; returns ``(tau_i, s_i, tde_i)`` and advances ``k2_hat[i]``."""
     k1_bar = gains[i, K1_BAR]
     k2_bar = gains[i, K2_BAR]

@@ -39,8 +39,11 @@ class StudyRun:
 
 def _compose(overrides, with_hydra=False):
     """Compose ``conf/`` with overrides, inside or outside a running Hydra app."""
-    kwargs = {"config_name": "config", "overrides": list(overrides),
-              "return_hydra_config": with_hydra}
+    kwargs = {
+        "config_name": "config",
+        "overrides": list(overrides),
+        "return_hydra_config": with_hydra,
+    }
     if GlobalHydra.instance().is_initialized():
         return compose(**kwargs)
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
@@ -94,13 +97,26 @@ def expand_study(name: str, overrides=()) -> list[StudyRun]:
     runs: list[StudyRun] = []
     if settings.get("cases"):
         for case, case_overrides in settings["cases"].items():
-            for axis, spec in settings.get("axes", {}).items():
+            if not settings.get("axes"):
+                ov = (*base, *case_overrides)
+                runs.append(StudyRun(case, case, ov, to_run_config(_compose(ov))))
+            for axis, spec in (settings.get("axes") or {}).items():
                 for level in spec["levels"]:
-                    extra = [f"{k}={b * level!r}" for k, b in zip(spec["keys"], spec["base"],
-                                                                 strict=True)]
+                    extra = [
+                        f"{k}={b * level!r}"
+                        for k, b in zip(spec["keys"], spec["base"], strict=True)
+                    ]
                     ov = (*base, *case_overrides, *extra)
-                    runs.append(StudyRun(f"{case}, {axis} = {level}", case, ov,
-                                         to_run_config(_compose(ov)), axis, float(level)))
+                    runs.append(
+                        StudyRun(
+                            f"{case}, {axis} = {level}",
+                            case,
+                            ov,
+                            to_run_config(_compose(ov)),
+                            axis,
+                            float(level),
+                        )
+                    )
         return runs
     params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) or {}
     keys = list(params)

@@ -64,8 +64,9 @@ def tracking_error(runs, results, path: Path, title: str, transient: float = 1.0
     return _error_figure(runs, results, path, title, transient, difference=False)
 
 
-def tracking_error_difference(runs, results, path: Path, title: str,
-                              transient: float = 1.0) -> list[Path]:
+def tracking_error_difference(
+    runs, results, path: Path, title: str, transient: float = 1.0
+) -> list[Path]:
     """Tracking error per joint, and each run's error minus the last run's (Fig. 2's β effect
     is far smaller than the error itself, so the second panel shows the differences)."""
     return _error_figure(runs, results, path, title, transient, difference=True)
@@ -85,15 +86,18 @@ def _error_figure(runs, results, path, title, transient, difference):
             if difference:
                 if res is not reference:
                     diff = e - reference.signal("e")[:, j]
-                    second.plot(res.t[after], diff[after], lw=0.9,
-                                label=f"{run.label} − {runs[-1].label}")
+                    second.plot(
+                        res.t[after], diff[after], lw=0.9, label=f"{run.label} − {runs[-1].label}"
+                    )
             else:
                 second.plot(res.t[after], e[after], lw=0.9, label=run.label)
         _limit_to_ok_runs(full, results, [r.signal("e")[:, j] for r in results])
         full.set_ylabel(f"$e_{j + 1}$ [rad]")
         second.set_ylabel(f"$\\Delta e_{j + 1}$ [rad]" if difference else f"$e_{j + 1}$ [rad]")
-        second.set_title(f"difference, t ≥ {transient:g} s" if difference else
-                         f"zoom, t ≥ {transient:g} s", fontsize=9)
+        second.set_title(
+            f"difference, t ≥ {transient:g} s" if difference else f"zoom, t ≥ {transient:g} s",
+            fontsize=9,
+        )
         for ax in (full, second):
             ax.grid(alpha=0.3)
     grid[0, 0].legend(loc="lower right", fontsize=8)
@@ -126,13 +130,21 @@ def torque(runs, results, path: Path, title: str) -> list[Path]:
     return _save(fig, path)
 
 
-def robustness(table, axes_spec: dict, path: Path, title: str,
-               metrics=("rmse_after", "chattering")) -> list[Path]:
+def robustness(
+    table,
+    axes_spec: dict,
+    path: Path,
+    title: str,
+    metrics=("rmse_after_j1", "rmse_after_j2", "chattering"),
+) -> list[Path]:
     """Metric-vs-level curves per case, one column per axis and one row per metric."""
     axis_names = list(axes_spec)
-    fig, grid = plt.subplots(len(metrics), len(axis_names), figsize=(5 * len(axis_names),
-                                                                    3 * len(metrics)),
-                             squeeze=False)
+    fig, grid = plt.subplots(
+        len(metrics),
+        len(axis_names),
+        figsize=(5 * len(axis_names), 3 * len(metrics)),
+        squeeze=False,
+    )
     fig.suptitle(title)
     for c, axis in enumerate(axis_names):
         part = table[table["axis"] == axis]
@@ -145,8 +157,7 @@ def robustness(table, axes_spec: dict, path: Path, title: str,
                 ax.plot(rows["level"][ok], rows[metric][ok], "o-", label=case + lost)
             ax.set_yscale("log")
             ax.set_xlabel(axes_spec[axis].get("label", axis))
-            ax.set_ylabel(metric.replace("_", " ") + (" [rad]" if "rmse" in metric else
-                                                      " [N·m/s]"))
+            ax.set_ylabel(metric.replace("_", " ") + (" [rad]" if "rmse" in metric else " [N·m/s]"))
             ax.grid(alpha=0.3, which="both")
     grid[0, 0].legend(fontsize=8)
     fig.tight_layout()

@@ -21,8 +21,14 @@ from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
 
 #: Columns of the metrics table (SPEC §8), overall values; per-joint RMSE follows.
-TABLE_METRICS = ("rmse_after", "max_abs_e_after", "convergence_time", "chattering",
-                 "control_effort", "peak_torque")
+TABLE_METRICS = (
+    "rmse_after",
+    "max_abs_e_after",
+    "convergence_time",
+    "chattering",
+    "control_effort",
+    "peak_torque",
+)
 
 
 @dataclass
@@ -64,11 +70,15 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
         c = run.config
         row = {
             "experiment": name,
+            "overrides": " ".join(o for o in run.overrides if not o.startswith("experiment=")),
             "label": run.label,
             "case": run.case,
             "controller": c.controller.kind,
             "feedback": "SF" if c.observer.feedback == "state" else "OF",
             "beta": c.controller.beta,
+            "k1_bar": str(c.controller.k1_bar),
+            "N": str(c.controller.N),
+            "definition": c.memory.definition,
             "noise_power": c.noise.power,
             "axis": run.axis,
             "level": run.level,
@@ -79,7 +89,8 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
         for m in TABLE_METRICS:
             row[m] = overall[m]
         for j in range(res.metrics.shape[0]):
-            row[f"rmse_after_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index("rmse_after")])
+            for m in ("rmse_after", "convergence_time", "chattering"):
+                row[f"{m}_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index(m)])
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -99,8 +110,9 @@ def markdown_table(table: pd.DataFrame, columns=None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_study(name: str, overrides=(), output_dir: str | Path = "results", threads=None,
-              log=print) -> StudyOutcome:
+def run_study(
+    name: str, overrides=(), output_dir: str | Path = "results", threads=None, log=print
+) -> StudyOutcome:
     """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
     ``output_dir``: ``summary.parquet``, ``timeseries.parquet`` (when figures need it),
     ``table.parquet``, ``table.md`` and figures as PNG + PDF.
@@ -110,11 +122,27 @@ def run_study(name: str, overrides=(), output_dir: str | Path = "results", threa
     output_dir = Path(output_dir)
     settings = study_settings(name, overrides)
     if settings.get("include"):
-        children = [run_study(sub, overrides, output_dir / sub, threads, log)
-                    for sub in settings["include"]]
+        start = time.perf_counter()
+        children = [
+            run_study(sub, overrides, output_dir / sub, threads, log) for sub in settings["include"]
+        ]
         table = pd.concat([c.table for c in children], ignore_index=True)
-        files = [write_parquet(table, output_dir / "table.parquet", {"study": name}),
-                 write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md")]
+        files = [
+            write_parquet(table, output_dir / "table.parquet", {"study": name}),
+            write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md"),
+        ]
+        if settings.get("report"):
+            from aofstsm.study.report import paper_report
+
+            pngs = {
+                p.stem: p.relative_to(output_dir).as_posix()
+                for c in children
+                for p in c.files
+                if p.suffix == ".png"
+            }
+            command = " ".join(["aofstsm", f"experiment={name}", *overrides])
+            text = paper_report(table, command, time.perf_counter() - start, pngs)
+            files.append(write_text(text, output_dir / "REPORT.md"))
         return StudyOutcome(name, table, files, children)
 
     needs_series = any(f != "robustness" for f in settings.get("figures", []))
@@ -146,6 +174,35 @@ def run_study(name: str, overrides=(), output_dir: str | Path = "results", threa
     return StudyOutcome(name, table, files)
 
 
-_MD_COLUMNS = ("experiment", "label", "status", "rmse_after", "rmse_after_j1", "rmse_after_j2",
-               "max_abs_e_after", "convergence_time", "chattering", "control_effort",
-               "peak_torque")
+_MD_COLUMNS = (
+    "experiment",
+    "label",
+    "status",
+    "rmse_after",
+    "rmse_after_j1",
+    "rmse_after_j2",
+    "max_abs_e_after",
+    "convergence_time",
+    "chattering",
+    "control_effort",
+    "peak_torque",
+)
+
+
+def main(name: str, argv=None, default_output: str | Path | None = None) -> StudyOutcome:
+    """Command-line entry of ``experiments/<name>.py``: ``[--out DIR] [hydra overrides ...]``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog=f"experiments/{name}.py", description=f"Run the {name!r} study (conf/experiment/)."
+    )
+    parser.add_argument(
+        "--out",
+        default=str(default_output or Path("results") / name),
+        help="output folder (default: %(default)s)",
+    )
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides for every run, e.g. T=2")
+    args = parser.parse_args(argv)
+    from aofstsm.cli import run_study_job
+
+    return run_study_job(name, args.overrides, args.out)

@@ -7,7 +7,9 @@
 study:
   name: paper
   title: "AOFSTSM paper, Section 5, reproduced"
-  include: [fig2_beta, figs3_5_clean, figs6_8_noise, robustness]
+  report: true
+  include: [fig2_beta, figs3_5_clean, figs6_8_noise, robustness, interpretations, claim1_search,
+            claim2_search]
 hydra:
   sweeper:
     params:

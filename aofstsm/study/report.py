@@ -1,0 +1,234 @@
+"""The paper study's report: the metrics table and a verdict on each claim (SPEC §9).
+
+Every number in the report is read from the study's tables; the prose around them only says
+which comparison each verdict makes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from aofstsm.study.runner import markdown_table
+
+
+def _fmt(v):
+    return "never" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.4g}"
+
+
+def _rows(table, experiment):
+    return table[table["experiment"] == experiment]
+
+
+def claim1(table: pd.DataFrame) -> tuple[str, list[str]]:
+    """β = 0.99 tracks better than 0.1 and 0.5 (Fig. 2)."""
+    t = _rows(table, "fig2_beta").set_index("beta")
+    cols = ["rmse_after", "rmse_after_j1", "rmse_after_j2"]
+    best = {c: t[c].idxmin() for c in cols}
+    lines = [
+        "- As printed (SF, N = diag(0.1, 0.1), k̄1 = 0.1), RMSE after 1 s overall / joint 1 /"
+        " joint 2: "
+        + "; ".join(
+            f"β = {b}: {_fmt(t.loc[b, 'rmse_after'])} / {_fmt(t.loc[b, 'rmse_after_j1'])} / "
+            f"{_fmt(t.loc[b, 'rmse_after_j2'])}"
+            for b in t.index
+        )
+    ]
+    spread = (t["rmse_after"].max() - t["rmse_after"].min()) / t["rmse_after"].min()
+    if all(best[c] == 0.99 for c in cols):
+        verdict = "holds"
+    elif best["rmse_after"] == 0.99:
+        verdict = (
+            f"holds only overall, by {100 * spread:.2g} % (the best β on joint 1 is "
+            f"{best['rmse_after_j1']}); with k̄1 = 0.1 against k̄2 = 60 the fractional term "
+            f"barely matters"
+        )
+    else:
+        verdict = "does not hold"
+    search = _rows(table, "claim1_search")
+    winners = []
+    for (N, k1_bar), group in search.groupby(["N", "k1_bar"], sort=False):
+        g = group.set_index("beta")
+        if g["status"].eq("ok").all() and all(g[c].idxmin() == 0.99 for c in cols):
+            ratio = g.loc[[0.1, 0.5], "rmse_after"].min() / g.loc[0.99, "rmse_after"]
+            winners.append(f"N = {N}, k̄1 = {k1_bar} (β = 0.99 is {ratio:.3g}× better overall)")
+    lines.append(
+        "- Sweep `claim1_search` (β × k̄1 × N): β = 0.99 is best on every joint for "
+        + ("; ".join(winners) if winners else "no swept setting")
+        + "."
+    )
+    return verdict, lines
+
+
+def claim2(table: pd.DataFrame, experiment="figs3_5_clean") -> tuple[str, list[str]]:
+    """Proposed SF and OF converge faster and chatter less than FONFTSM, no noise."""
+    t = _rows(table, experiment).set_index("label")
+    lines = []
+    for label, row in t.iterrows():
+        lines.append(
+            f"- {label}: {row['status']}, convergence time (|e| < 0.01 rad) joint 1 / "
+            f"joint 2 = {_fmt(row['convergence_time_j1'])} / "
+            f"{_fmt(row['convergence_time_j2'])} s, chattering "
+            f"{_fmt(row['chattering'])} N·m/s, peak torque {_fmt(row['peak_torque'])} N·m"
+        )
+    proposed = t[t["controller"] == "aofstsm"]
+    fon = t[(t["controller"] == "fonftsm") & (t["status"] == "ok")]
+    if fon.empty:
+        return "holds trivially: every FONFTSM run diverged", lines
+
+    def conv(frame, j):
+        v = frame[f"convergence_time_j{j}"].to_numpy(dtype=float)
+        return np.where(np.isfinite(v), v, np.inf)
+
+    faster = all(conv(proposed, j).max() < conv(fon, j).min() for j in (1, 2))
+    calmer = proposed["chattering"].max() < fon["chattering"].min()
+    ratio = fon["chattering"].min() / proposed["chattering"].max()
+    parts = [
+        ("converges faster: holds" if faster else "converges faster: does not hold"),
+        (
+            f"less chattering: holds ({ratio:.3g}× less)"
+            if calmer
+            else "less chattering: does not hold"
+        ),
+    ]
+    return "; ".join(parts), lines
+
+
+def claim2_search(table: pd.DataFrame) -> list[str]:
+    search = _rows(table, "claim2_search")
+    lines = []
+    for (N, definition), group in search.groupby(["N", "definition"], sort=False):
+        verdict, _ = claim2(group.assign(experiment="_"), "_")
+        lines.append(f"- N = {N}, {definition}: {verdict}")
+    return lines
+
+
+def claim3(table: pd.DataFrame) -> tuple[str, list[str]]:
+    """Under noise the proposed method chatters little, FONFTSM oscillates immensely."""
+    verdict, lines = claim2(table, "figs6_8_noise")
+    t = _rows(table, "figs6_8_noise")
+    prop = t[t["controller"] == "aofstsm"]["chattering"].max()
+    fon = t[(t["controller"] == "fonftsm") & (t["status"] == "ok")]["chattering"]
+    if fon.empty:
+        return "holds: every FONFTSM run diverged under noise", lines
+    ratio = fon.min() / prop
+    holds = ratio >= 10.0
+    return (
+        f"holds: FONFTSM's torque varies {ratio:.3g}× more than the proposed method's"
+        if holds
+        else f"does not hold (ratio {ratio:.3g})"
+    ), lines
+
+
+def interpretations(table: pd.DataFrame) -> str:
+    t = _rows(table, "interpretations")
+    return markdown_table(
+        t, ["label", "status", "rmse_after_j1", "rmse_after_j2", "chattering", "peak_torque"]
+    )
+
+
+def _n_paragraph(table: pd.DataFrame) -> str:
+    t = _rows(table, "interpretations").set_index("label")
+    printed = t[t.index.str.startswith("SF, as settled")].iloc[0]
+    matched = t[t.index.str.startswith("SF, N = diag(0.5, 5)")].iloc[0]
+    of = t[t.index.str.startswith("OF, L = 1e3")].iloc[0]
+    # M22 = m2 l2² + I2 for Table 1 (0.1 kg, 0.85 m, 5 kg m²).
+    m22 = 0.1 * 0.85**2 + 5.0
+    return (
+        f"The printed N = diag(0.1, 0.1) against M22 = {m22:.3g} kg m² starves joint 2 "
+        f"({m22 / 0.1:.3g}× less gain than N = M22 would give): its RMSE after 1 s is "
+        f"{_fmt(printed['rmse_after_j2'])} rad in SF and {_fmt(of['rmse_after_j2'])} rad in "
+        f"OF, while N = diag(0.5, 5) brings it to {_fmt(matched['rmse_after_j2'])} rad. Output "
+        f"feedback with that N needs L large enough for the differentiator (rows above)."
+    )
+
+
+def robustness(table: pd.DataFrame) -> str:
+    t = _rows(table, "robustness")
+    return markdown_table(
+        t,
+        [
+            "case",
+            "axis",
+            "level",
+            "status",
+            "rmse_after_j1",
+            "rmse_after_j2",
+            "chattering",
+            "peak_torque",
+        ],
+    )
+
+
+def paper_report(table: pd.DataFrame, command: str, seconds: float, figures: dict) -> str:
+    """Markdown report for the ``paper`` study."""
+    v1, l1 = claim1(table)
+    v2, l2 = claim2(table)
+    v3, l3 = claim3(table)
+    main = table[table["experiment"].isin(["fig2_beta", "figs3_5_clean", "figs6_8_noise"])]
+    fig_lines = "\n".join(f"![{name}]({path})" for name, path in figures.items())
+    return f"""# The paper's Section 5, reproduced by aofstsm
+
+Generated by `{command}` in {seconds:.0f} s (all numbers below are read from the Parquet tables
+it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics from t ≥ 1 s.
+
+## Verdicts on the paper's claims (SPEC §9), as printed settings
+
+1. **β = 0.99 gives better tracking than β = 0.1 and 0.5 (Fig. 2): {v1}.**
+{chr(10).join(l1)}
+2. **Proposed SF and OF converge faster and chatter less than FONFTSM, no noise
+   (Figs. 3–5): {v2}.**
+{chr(10).join(l2)}
+   - Sweep `claim2_search` (controller × feedback × N × GL definition):
+{chr(10).join("     " + x for x in claim2_search(table))}
+   - FONFTSM is SPEC §6's reconstruction, with the proposed method's parameters. Its
+     k̄2 D^β sig(e)^γ2 term with k̄2 = 60 gives the huge initial torque (the Riemann–Liouville
+     derivative of a signal that starts away from zero); its TDE loop then oscillates at N = 0.1.
+     With the Caputo definition that kick is gone, but FONFTSM's surface has no proportional
+     term, so the error then stays at its initial value (RMSE after 1 s = initial error).
+3. **Under measurement noise the proposed method shows small chattering, FONFTSM immense
+   oscillations (Figs. 6–8): {v3}.**
+{chr(10).join(l3)}
+
+## Metrics (SPEC §8)
+
+{
+        markdown_table(
+            main,
+            [
+                "experiment",
+                "label",
+                "status",
+                "rmse_after",
+                "rmse_after_j1",
+                "rmse_after_j2",
+                "max_abs_e_after",
+                "convergence_time_j1",
+                "convergence_time_j2",
+                "chattering",
+                "control_effort",
+                "peak_torque",
+            ],
+        )
+    }
+## Interpretations taken (SPEC §1–§6) and their effect
+
+Settled as SPEC says: textbook gravity (the printed cos q2 in G1 does not conserve energy),
+the Euler–Lagrange C q̇ that belongs to the printed M, τ = N u (the paper writes N twice),
+the differentiator's `sign(z0 − y)` and v0 (the printed `sign(z0 − s)`, ż0 are typos), λ =
+(1.1, 1.5, 2.0) and L chosen by us (the paper gives none), full Grünwald–Letnikov memory
+(Riemann–Liouville), Livne–Levant discretization of the differentiator, noise σ = sqrt(P/Ts).
+Each row changes one of them on the paper's run (`conf/experiment/interpretations.yaml`):
+
+{interpretations(table)}
+{_n_paragraph(table)}
+
+## Robustness (noise power 0…10× the paper's; link masses ±50 %)
+
+{robustness(table)}
+## Figures
+
+{fig_lines}
+"""

@@ -1,0 +1,127 @@
+"""Studies (conf/experiment/): presets compose and run, writers produce what they promise."""
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from aofstsm.study import expand_study, run_study
+from aofstsm.study import figures as fig_module
+from aofstsm.study.report import claim1, claim3
+from aofstsm.study.runner import _MD_COLUMNS, TABLE_METRICS, markdown_table
+
+PRESETS = [
+    "fig2_beta",
+    "figs3_5_clean",
+    "figs6_8_noise",
+    "robustness",
+    "interpretations",
+    "claim1_search",
+    "claim2_search",
+]
+SHORT = ["T=1.2"]  # past the 1 s transient, so "after" metrics exist
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_every_preset_composes_to_valid_runs(name):
+    runs = expand_study(name, SHORT)
+    assert runs and all(r.config.T == 1.2 for r in runs)
+    assert len({r.label for r in runs}) == len(runs)
+
+
+def test_grid_presets_match_their_multirun_grid():
+    labels = [r.label for r in expand_study("figs3_5_clean")]
+    assert labels == ["AOFSTSM (SF)", "AOFSTSM (OF)", "FONFTSM (SF)", "FONFTSM (OF)"]
+    noise = expand_study("figs6_8_noise")
+    assert all(r.config.noise.power == 4e-8 for r in noise)
+    betas = [r.config.controller.beta for r in expand_study("fig2_beta")]
+    assert betas == [0.1, 0.5, 0.99]
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory, compiled):
+    out = tmp_path_factory.mktemp("paper")
+    captured = []
+    original = fig_module._save
+
+    def capture(fig, path):
+        captured.append(
+            (Path(path).name, [ax for ax in fig.axes if ax.get_label() != "<colorbar>"])
+        )
+        return original(fig, path)
+
+    fig_module._save = capture
+    try:
+        outcome = run_study("paper", SHORT, out, log=lambda *_: None)
+    finally:
+        fig_module._save = original
+    return out, outcome, dict(captured)
+
+
+def test_paper_study_writes_every_file(paper_run):
+    out, outcome, _ = paper_run
+    for name in ("fig2_beta", "figs3_5_clean", "figs6_8_noise"):
+        for kind in ("summary", "timeseries", "table"):
+            assert (out / name / f"{kind}.parquet").stat().st_size > 0
+        assert list((out / name).glob("*.png")) and list((out / name).glob("*.pdf"))
+    assert (out / "robustness" / "robustness_robustness.png").exists()
+    assert (out / "REPORT.md").exists() and (out / "table.md").exists()
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_figures_have_one_panel_per_joint(paper_run):
+    _, _, captured = paper_run
+    assert len(captured["figs3_5_clean_position"]) == 2
+    assert len(captured["figs3_5_clean_torque"]) == 2
+    # Whole run + zoom (or β difference) per joint.
+    assert len(captured["fig2_beta_tracking_error_difference"]) == 4
+    for ax in captured["figs3_5_clean_position"]:
+        assert ax.get_ylabel().endswith("[rad]")
+    labels = [t.get_text() for t in captured["figs3_5_clean_position"][0].get_legend().get_texts()]
+    assert "desired $q_d$" in labels and "FONFTSM (SF)" in labels
+
+
+def test_table_has_spec_metrics_and_markdown_comes_from_parquet(paper_run):
+    out, outcome, _ = paper_run
+    table = pd.read_parquet(out / "table.parquet")
+    assert set(TABLE_METRICS) <= set(table.columns)
+    assert {"rmse_after_j1", "rmse_after_j2", "convergence_time_j1", "status"} <= set(table.columns)
+    assert len(table) == len(outcome.table) == sum(len(expand_study(p, SHORT)) for p in PRESETS)
+    assert (out / "table.md").read_text() == markdown_table(table, _MD_COLUMNS)
+    sub = pd.read_parquet(out / "figs3_5_clean" / "table.parquet")
+    assert (out / "figs3_5_clean" / "table.md").read_text() == markdown_table(sub, _MD_COLUMNS)
+
+
+def test_report_numbers_are_the_tables(paper_run):
+    out, outcome, _ = paper_run
+    report = (out / "REPORT.md").read_text()
+    verdict, _ = claim3(outcome.table)
+    assert verdict in report
+    fig2 = outcome.table[outcome.table["experiment"] == "fig2_beta"]
+    assert f"{fig2['rmse_after'].iloc[0]:.4g}" in report
+
+
+def _fig2_table(values):
+    rows = [
+        {
+            "experiment": "fig2_beta",
+            "beta": b,
+            "status": "ok",
+            "N": "0.1",
+            "k1_bar": "0.1",
+            "rmse_after": v[0],
+            "rmse_after_j1": v[1],
+            "rmse_after_j2": v[2],
+        }
+        for b, v in values.items()
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_claim1_verdict_follows_the_numbers():
+    holds, _ = claim1(_fig2_table({0.1: (3, 3, 3), 0.5: (2, 2, 2), 0.99: (1, 1, 1)}))
+    assert holds == "holds"
+    fails, _ = claim1(_fig2_table({0.1: (1, 1, 1), 0.5: (2, 2, 2), 0.99: (3, 3, 3)}))
+    assert fails == "does not hold"
+    partly, _ = claim1(_fig2_table({0.1: (2, 0.5, 2), 0.5: (2, 2, 2), 0.99: (1, 1, 1)}))
+    assert partly.startswith("holds only overall")
