@@ -8,7 +8,7 @@ import pytest
 from aofstsm.study import expand_study, run_study
 from aofstsm.study import figures as fig_module
 from aofstsm.study.report import claim1, claim3
-from aofstsm.study.runner import _MD_COLUMNS, TABLE_METRICS, markdown_table
+from aofstsm.study.runner import MD_COLUMNS, TABLE_METRICS, markdown_table
 
 PRESETS = [
     "fig2_beta",
@@ -87,9 +87,9 @@ def test_table_has_spec_metrics_and_markdown_comes_from_parquet(paper_run):
     assert set(TABLE_METRICS) <= set(table.columns)
     assert {"rmse_after_j1", "rmse_after_j2", "convergence_time_j1", "status"} <= set(table.columns)
     assert len(table) == len(outcome.table) == sum(len(expand_study(p, SHORT)) for p in PRESETS)
-    assert (out / "table.md").read_text() == markdown_table(table, _MD_COLUMNS)
+    assert (out / "table.md").read_text() == markdown_table(table, MD_COLUMNS)
     sub = pd.read_parquet(out / "figs3_5_clean" / "table.parquet")
-    assert (out / "figs3_5_clean" / "table.md").read_text() == markdown_table(sub, _MD_COLUMNS)
+    assert (out / "figs3_5_clean" / "table.md").read_text() == markdown_table(sub, MD_COLUMNS)
 
 
 def test_report_numbers_are_the_tables(paper_run):

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from aofstsm.study.runner import markdown_table
+from aofstsm.study.runner import MD_COLUMNS, markdown_table
 
 
 def _fmt(v):
@@ -194,25 +194,7 @@ it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics f
 
 ## Metrics (SPEC §8)
 
-{
-        markdown_table(
-            main,
-            [
-                "experiment",
-                "label",
-                "status",
-                "rmse_after",
-                "rmse_after_j1",
-                "rmse_after_j2",
-                "max_abs_e_after",
-                "convergence_time_j1",
-                "convergence_time_j2",
-                "chattering",
-                "control_effort",
-                "peak_torque",
-            ],
-        )
-    }
+{markdown_table(main, MD_COLUMNS)}
 ## Interpretations taken (SPEC §1–§6) and their effect
 
 Settled as SPEC says: textbook gravity (the printed cos q2 in G1 does not conserve energy),

@@ -24,7 +24,8 @@ from aofstsm.study.definitions import expand_study, study_settings
 TABLE_METRICS = (
     "rmse_after",
     "max_abs_e_after",
-    "convergence_time",
+    "convergence_time_j1",
+    "convergence_time_j2",
     "chattering",
     "control_effort",
     "peak_torque",
@@ -129,7 +130,7 @@ def run_study(
         table = pd.concat([c.table for c in children], ignore_index=True)
         files = [
             write_parquet(table, output_dir / "table.parquet", {"study": name}),
-            write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md"),
+            write_text(markdown_table(table, MD_COLUMNS), output_dir / "table.md"),
         ]
         if settings.get("report"):
             from aofstsm.study.report import paper_report
@@ -163,7 +164,7 @@ def run_study(
         files.append(write_parquet(series, output_dir / "timeseries.parquet", meta))
     table = metrics_table(name, runs, batch)
     files.append(write_parquet(table, output_dir / "table.parquet", meta))
-    files.append(write_text(markdown_table(table, _MD_COLUMNS), output_dir / "table.md"))
+    files.append(write_text(markdown_table(table, MD_COLUMNS), output_dir / "table.md"))
     title = settings.get("title", name)
     for fig in settings.get("figures", []):
         path = output_dir / f"{name}_{fig}"
@@ -174,7 +175,7 @@ def run_study(
     return StudyOutcome(name, table, files)
 
 
-_MD_COLUMNS = (
+MD_COLUMNS = (
     "experiment",
     "label",
     "status",
@@ -182,7 +183,8 @@ _MD_COLUMNS = (
     "rmse_after_j1",
     "rmse_after_j2",
     "max_abs_e_after",
-    "convergence_time",
+    "convergence_time_j1",
+    "convergence_time_j2",
     "chattering",
     "control_effort",
     "peak_torque",
