@@ -24,8 +24,7 @@ from aofstsm.study.definitions import expand_study, study_settings
 TABLE_METRICS = (
     "rmse_after",
     "max_abs_e_after",
-    "convergence_time_j1",
-    "convergence_time_j2",
+    "convergence_time",
     "chattering",
     "control_effort",
     "peak_torque",
