@@ -18,6 +18,10 @@ def _fmt(v):
     return "never" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.4g}"
 
 
+def _indent(lines, pad="   "):
+    return "\n".join(pad + line for line in lines)
+
+
 def _rows(table, experiment):
     return table[table["experiment"] == experiment]
 
@@ -177,10 +181,10 @@ it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics f
 ## Verdicts on the paper's claims (SPEC §9), as printed settings
 
 1. **β = 0.99 gives better tracking than β = 0.1 and 0.5 (Fig. 2): {v1}.**
-{chr(10).join(l1)}
+{_indent(l1)}
 2. **Proposed SF and OF converge faster and chatter less than FONFTSM, no noise
    (Figs. 3–5): {v2}.**
-{chr(10).join(l2)}
+{_indent(l2)}
    - Sweep `claim2_search` (controller × feedback × N × GL definition):
 {chr(10).join("     " + x for x in claim2_search(table))}
    - FONFTSM is SPEC §6's reconstruction, with the proposed method's parameters. Its
@@ -190,7 +194,7 @@ it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics f
      term, so the error then stays at its initial value (RMSE after 1 s = initial error).
 3. **Under measurement noise the proposed method shows small chattering, FONFTSM immense
    oscillations (Figs. 6–8): {v3}.**
-{chr(10).join(l3)}
+{_indent(l3)}
 
 ## Metrics (SPEC §8)
 
