@@ -3,17 +3,31 @@
 from __future__ import annotations
 
 from aofstsm._jit import njit
-from aofstsm.plants import two_link
+from aofstsm.plants import serial, two_link
 
 TWO_LINK = 0
+SERIAL = 1
+
+
+@njit
+def plant_work_length(kind, n):
+    """Length of the plant scratch ``work`` for ``kind`` and n joints (allocated once per run)."""
+    if kind == SERIAL:
+        return serial.work_length(n)
+    return n
 
 
 @njit
 def plant_terms(kind, p, q, qdot, M, bias, work):
-    """M(q) and C q̇ + G + d for the plant ``kind`` (the family's one switch)."""
+    """M(q) and C q̇ + G + d for the plant ``kind`` (the family's one switch).
+
+    ``work`` has length :func:`plant_work_length` (kind, n).
+    """
     if kind == TWO_LINK:
         two_link.mass_matrix(p, q, M)
         two_link.bias_forces(p, q, qdot, bias, work)
+    elif kind == SERIAL:
+        serial.plant_terms(p, q, qdot, M, bias, work)
 
 
 @njit
@@ -60,7 +74,7 @@ def rk4_step(kind, p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
     """Classic RK4 over one step with τ held (zero-order hold), in place on ``q``, ``qdot``.
 
     ``kq``, ``kv`` are (4, n) stage slopes; ``qs``, ``vs`` (n,) stage states; ``M`` (n, n)
-    and ``work`` (n,) scratch.
+    and ``work`` (:func:`plant_work_length`,) scratch.
     """
     n = q.shape[0]
     for stage in range(4):

@@ -28,7 +28,7 @@ from aofstsm._jit import njit, njit_parallel
 from aofstsm.controllers.super_twisting import controller_step, sig
 from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
-from aofstsm.kernels.dynamics import rk4_step
+from aofstsm.kernels.dynamics import plant_work_length, rk4_step
 from aofstsm.noise import seed_state, standard_normal
 from aofstsm.observers.red import red_gains, red_step
 from aofstsm.trajectories import desired
@@ -133,7 +133,7 @@ def simulate_run(
     qs = np.empty(n)
     vs = np.empty(n)
     M = np.empty((n, n))
-    work = np.empty(n)
+    work = np.empty(plant_work_length(plant_kind, n))
     acc = np.empty((n, metrics.N_ACC))
     metrics.reset(acc)
     rng = seed_state(run_ints[r, L.I_SEED])
