@@ -37,8 +37,42 @@ class ConfigError(ValueError):
 
 
 @dataclass(frozen=True)
+class LinkConfig:
+    """One row of a serial arm (``plant.kind = serial``; layout in :mod:`aofstsm.plants.serial`).
+
+    Revolute: θ = q + offset (``theta`` must stay 0); prismatic: d = q + offset (``d`` must stay
+    0). Inertial data in the link's own DH frame. Motor-side ``Jm``, ``B``, ``Tc`` are referred
+    to the joint through the gear ratio ``G`` (armature J_m G², viscous B G², Coulomb abs(G) T_c),
+    as in Corke's Robotics Toolbox.
+    """
+
+    joint: str = "revolute"
+    a: float = 0.0
+    alpha: float = 0.0
+    d: float = 0.0
+    theta: float = 0.0
+    offset: float = 0.0
+    m: float = 0.0
+    #: Centre of mass in the link frame [m].
+    r: Sequence[float] = (0.0, 0.0, 0.0)
+    #: Inertia about the COM in the link frame: Ixx, Iyy, Izz, Ixy, Iyz, Ixz [kg m²].
+    I: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    #: Motor (rotor) inertia [kg m²], gear ratio, motor viscous friction [N m s/rad].
+    Jm: float = 0.0
+    G: float = 1.0
+    B: float = 0.0
+    #: Motor Coulomb friction: one number (±) or [T_c+ >= 0, T_c- <= 0] [N m].
+    Tc: PerJoint = 0.0
+
+
+@dataclass(frozen=True)
 class PlantConfig:
-    """The manipulator (SPEC §1, paper Table 1)."""
+    """The manipulator (SPEC §1, paper Table 1; serial arms: issue 6).
+
+    ``kind = "two_link"`` uses m1 … disturbance_scale (the closed form); ``kind = "serial"`` uses
+    ``convention``, ``links``, ``gravity_vector``, ``coulomb_velocity`` and the per-joint
+    disturbance d_i = disturbance_scale (c_i q̇_i + A_i sin(ω_i q_i)) (zero by default).
+    """
 
     kind: str = "two_link"
     m1: float = 0.1
@@ -54,13 +88,37 @@ class PlantConfig:
     disturbance_scale: float = 1.0
     q0: PerJoint = (0.1, -0.3)
     qdot0: PerJoint = 0.0
+    #: Serial arms: "standard" or "modified" (Craig) DH rows.
+    convention: str = "standard"
+    links: tuple = ()
+    #: Gravity acceleration in base coordinates [m/s²] (serial arms).
+    gravity_vector: Sequence[float] = (0.0, 0.0, -9.81)
+    #: Coulomb friction smoothing tanh(q̇ / v_c); 0 = sign(q̇) (serial arms).
+    coulomb_velocity: float = 0.0
+    disturbance_viscous: PerJoint = 0.0
+    disturbance_amplitude: PerJoint = 0.0
+    disturbance_frequency: PerJoint = 0.0
 
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    """Desired trajectory (SPEC §1)."""
+    """Desired trajectory (SPEC §1; n joints: issue 6, layouts in :mod:`aofstsm.trajectories`).
+
+    ``paper``: the 2-joint q_d of SPEC §1. ``sines``: q_d,i = offset_i + Σ_k A_ik sin(ω_ik t +
+    φ_ik); ``amplitude``, ``frequency`` [rad/s] and ``phase`` [rad] are each a number (every joint,
+    one term), a list of n numbers (one term per joint) or a list of n lists (terms per joint).
+    ``min_jerk``: from ``start`` to ``goal`` over [t_start, t_start + duration].
+    """
 
     kind: str = "paper"
+    offset: PerJoint = 0.0
+    amplitude: Sequence = 0.0
+    frequency: Sequence = 1.0
+    phase: Sequence = 0.0
+    start: PerJoint = 0.0
+    goal: PerJoint = 0.0
+    t_start: float = 0.0
+    duration: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -201,9 +259,40 @@ def _from_mapping(cls, data: Mapping, prefix: str):
         )
         if is_dataclass(default):
             kwargs[key] = _from_mapping(type(default), value, f"{prefix}{key}.")
+        elif cls is PlantConfig and key == "links":
+            kwargs[key] = _links_from(value, f"{prefix}{key}")
         else:
             kwargs[key] = _plain(value)
     return cls(**kwargs)
+
+
+def _links_from(value, name):
+    if isinstance(value, Mapping) or not (
+        isinstance(value, (list, tuple)) or type(value).__name__ == "ListConfig"
+    ):
+        raise ConfigError(name, value, "a list of link mappings (DH rows)")
+    return tuple(
+        v if isinstance(v, LinkConfig) else _from_mapping(LinkConfig, v, f"{name}[{i}].")
+        for i, v in enumerate(value)
+    )
+
+
+def load_arm(path, **changes) -> PlantConfig:
+    """A serial arm from a YAML file of DH rows (the format of ``conf/plant/*.yaml``).
+
+    The file holds :class:`PlantConfig` fields (``kind: serial``, ``convention``, ``links`` …);
+    ``changes`` override fields; ``q0`` defaults to 0 on every joint. The result is validated.
+    """
+    import yaml
+
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    if isinstance(data, Mapping):
+        data.setdefault("q0", 0.0)
+    plant = _from_mapping(PlantConfig, data, "plant.")
+    plant = dataclasses.replace(plant, **changes) if changes else plant
+    validate(RunConfig(plant=plant, trajectory=TrajectoryConfig(kind="sines")))
+    return plant
 
 
 def _plain(value):
@@ -239,8 +328,10 @@ def flatten(config) -> dict:
         if is_dataclass(v):
             for f in fields(v):
                 walk(getattr(v, f.name), f"{prefix}{f.name}.")
+        elif isinstance(v, tuple):
+            out[prefix[:-1]] = [to_dict(x) if is_dataclass(x) else x for x in v]
         else:
-            out[prefix[:-1]] = list(v) if isinstance(v, tuple) else v
+            out[prefix[:-1]] = v
 
     walk(config, "")
     return out
@@ -304,10 +395,100 @@ def _per_joint(name, v, n, **rules):
 
 
 def n_joints(config: RunConfig) -> int:
-    """Number of joints, from the plant kind."""
+    """Number of joints, from the plant kind (serial arms: one per link)."""
     if config.plant.kind == "two_link":
         return 2
+    if config.plant.kind == "serial":
+        links = config.plant.links
+        if not isinstance(links, tuple) or len(links) < 1:
+            raise ConfigError("plant.links", links, "a non-empty list of links (DH rows)")
+        return len(links)
     raise ConfigError("plant.kind", config.plant.kind, f"one of {sorted(PLANT_KINDS)}")
+
+
+def _vector(name, v, size, **rules):
+    if not (isinstance(v, (list, tuple)) and len(v) == size):
+        raise ConfigError(name, v, f"{size} numbers")
+    return [_number(f"{name}[{i}]", x, **rules) for i, x in enumerate(v)]
+
+
+def _validate_link(name, link) -> None:
+    if not isinstance(link, LinkConfig):
+        raise ConfigError(name, link, "an aofstsm.config.LinkConfig (or a mapping of its fields)")
+    _choice(f"{name}.joint", link.joint, ("revolute", "prismatic"))
+    for key in ("a", "alpha", "d", "theta", "offset"):
+        _number(f"{name}.{key}", getattr(link, key))
+    if link.joint == "revolute" and link.theta != 0.0:
+        raise ConfigError(f"{name}.theta", link.theta, "0 for a revolute joint (use offset)")
+    if link.joint == "prismatic" and link.d != 0.0:
+        raise ConfigError(f"{name}.d", link.d, "0 for a prismatic joint (use offset)")
+    _number(f"{name}.m", link.m, low=0.0, low_open=False)
+    _vector(f"{name}.r", link.r, 3)
+    ixx, iyy, izz, ixy, iyz, ixz = _vector(f"{name}.I", link.I, 6)
+    inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+    if _min_eigenvalue(inertia) < -1e-12 * max(1.0, ixx + iyy + izz):
+        raise ConfigError(f"{name}.I", link.I, "a positive semidefinite inertia tensor")
+    _number(f"{name}.Jm", link.Jm, low=0.0, low_open=False)
+    if _number(f"{name}.G", link.G) == 0.0:
+        raise ConfigError(f"{name}.G", link.G, "a non-zero gear ratio")
+    _number(f"{name}.B", link.B, low=0.0, low_open=False)
+    coulomb_pair(f"{name}.Tc", link.Tc)
+
+
+def coulomb_pair(name, v) -> tuple[float, float]:
+    """(T_c+, T_c−): one number t >= 0 means (t, −t)."""
+    if _is_number(v):
+        t = _number(name, v, low=0.0, low_open=False)
+        return t, -t
+    if isinstance(v, (list, tuple)) and len(v) == 2:
+        return (
+            _number(f"{name}[0]", v[0], low=0.0, low_open=False),
+            _number(f"{name}[1]", v[1], high=0.0, high_open=False),
+        )
+    raise ConfigError(name, v, "a number >= 0, or [T_c+ >= 0, T_c- <= 0]")
+
+
+def _min_eigenvalue(a) -> float:
+    import numpy as np
+
+    return float(np.linalg.eigvalsh(np.array(a, dtype=float)).min())
+
+
+def sine_terms(trajectory, n) -> list[list[tuple[float, float, float]]]:
+    """Per joint, the (A, ω, φ) terms of a ``sines`` trajectory (validated, broadcast)."""
+    names = ("amplitude", "frequency", "phase")
+    per = []
+    for key in names:
+        name = f"trajectory.{key}"
+        v = getattr(trajectory, key)
+        if _is_number(v):
+            per.append([[_number(name, v)]] * n)
+        elif isinstance(v, (list, tuple)) and len(v) == n:
+            rows = []
+            for i, x in enumerate(v):
+                if _is_number(x):
+                    rows.append([_number(f"{name}[{i}]", x)])
+                elif isinstance(x, (list, tuple)) and len(x) >= 1:
+                    rows.append([_number(f"{name}[{i}][{k}]", y) for k, y in enumerate(x)])
+                else:
+                    raise ConfigError(f"{name}[{i}]", x, "a number or a non-empty list of numbers")
+            per.append(rows)
+        else:
+            raise ConfigError(
+                name, v, f"a number, a list of {n} numbers, or {n} lists (terms per joint)"
+            )
+    terms = []
+    for i in range(n):
+        width = max(len(p[i]) for p in per)
+        for key, p in zip(names, per, strict=True):
+            if len(p[i]) not in (1, width):
+                raise ConfigError(
+                    f"trajectory.{key}[{i}]", p[i], f"1 or {width} terms (as the other fields)"
+                )
+        terms.append(
+            [tuple(p[i][k] if len(p[i]) > 1 else p[i][0] for p in per) for k in range(width)]
+        )
+    return terms
 
 
 def sigma_rows(name, v, n):
@@ -357,15 +538,32 @@ def validate(config: RunConfig) -> RunConfig:
     _number("plant.disturbance_scale", p.disturbance_scale)
     _per_joint("plant.q0", p.q0, n)
     _per_joint("plant.qdot0", p.qdot0, n)
+    if p.kind == "serial":
+        _choice("plant.convention", p.convention, ("standard", "modified"))
+        for i, link in enumerate(p.links):
+            _validate_link(f"plant.links[{i}]", link)
+        _vector("plant.gravity_vector", p.gravity_vector, 3)
+        _number("plant.coulomb_velocity", p.coulomb_velocity, low=0.0, low_open=False)
+        for name in ("disturbance_viscous", "disturbance_amplitude", "disturbance_frequency"):
+            _per_joint(f"plant.{name}", getattr(p, name), n)
 
-    _choice("trajectory.kind", config.trajectory.kind, TRAJECTORY_KINDS)
-    need = TRAJECTORY_JOINTS[config.trajectory.kind]
+    tr = config.trajectory
+    _choice("trajectory.kind", tr.kind, TRAJECTORY_KINDS)
+    need = TRAJECTORY_JOINTS[tr.kind]
     if need and need != n:
         raise ConfigError(
             "trajectory.kind",
-            config.trajectory.kind,
+            tr.kind,
             f"defined for {need} joints, but the plant has {n}",
         )
+    if tr.kind == "sines":
+        _per_joint("trajectory.offset", tr.offset, n)
+        sine_terms(tr, n)
+    if tr.kind == "min_jerk":
+        _per_joint("trajectory.start", tr.start, n)
+        _per_joint("trajectory.goal", tr.goal, n)
+        _number("trajectory.t_start", tr.t_start, low=0.0, low_open=False)
+        _number("trajectory.duration", tr.duration, low=0.0)
 
     c = config.controller
     _choice("controller.kind", c.kind, CONTROLLER_KINDS)

@@ -8,6 +8,7 @@ so a batch of 1 and a batch of 10,000 go through the same code.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Iterable, Sequence
@@ -25,9 +26,9 @@ from aofstsm.kernels import layout as L
 from aofstsm.kernels.loop import run_batch
 from aofstsm.noise import noise_sigma
 from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
-from aofstsm.plants import PLANT_KINDS, two_link
+from aofstsm.plants import PLANT_KINDS, serial, two_link
 from aofstsm.result import BatchResult, Result
-from aofstsm.trajectories import TRAJECTORY_KINDS
+from aofstsm.trajectories import TRAJECTORY_KINDS, parameter_rows
 
 log = logging.getLogger("aofstsm")
 
@@ -47,13 +48,63 @@ _compile_info: CompileInfo | None = None
 
 
 def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
-    """The plant's parameter row (layout in :mod:`aofstsm.plants.two_link`)."""
+    """The plant's parameter row (layouts in :mod:`aofstsm.plants.two_link` and
+    :mod:`aofstsm.plants.serial`; its length depends on the kind and, for serial arms, on n)."""
+    if plant.kind == "serial":
+        n = len(plant.links)
+        links = []
+        for i, link in enumerate(plant.links):
+            row = dataclasses.asdict(link)
+            row["Tc"] = cfg.coulomb_pair(f"plant.links[{i}].Tc", link.Tc)
+            links.append(row)
+        disturbance = np.stack(
+            [
+                cfg._per_joint(f"plant.{name}", getattr(plant, name), n)
+                for name in (
+                    "disturbance_viscous",
+                    "disturbance_amplitude",
+                    "disturbance_frequency",
+                )
+            ],
+            axis=1,
+        )
+        return serial.pack_row(
+            plant.convention,
+            plant.gravity_vector,
+            plant.coulomb_velocity,
+            plant.disturbance_scale,
+            links,
+            disturbance,
+        )
     row = np.empty(two_link.N_PARAMS)
     for idx, name in enumerate(two_link.PARAM_NAMES[:7]):
         row[idx] = float(getattr(plant, name))
     row[two_link.GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
     row[two_link.DISTURBANCE_SCALE] = float(plant.disturbance_scale)
     return row
+
+
+def trajectory_rows(c: cfg.RunConfig) -> np.ndarray:
+    """The run's (n, K) trajectory block (layout in :mod:`aofstsm.trajectories`)."""
+    tr = c.trajectory
+    n = c.n_joints
+    if tr.kind == "sines":
+        return parameter_rows(
+            "sines",
+            n,
+            offset=cfg._per_joint("trajectory.offset", tr.offset, n),
+            terms=cfg.sine_terms(tr, n),
+        )
+    if tr.kind == "min_jerk":
+        return parameter_rows(
+            "min_jerk",
+            n,
+            start=cfg._per_joint("trajectory.start", tr.start, n),
+            goal=cfg._per_joint("trajectory.goal", tr.goal, n),
+            t_start=tr.t_start,
+            duration=tr.duration,
+        )
+    return parameter_rows(tr.kind, n)
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:
@@ -108,6 +159,7 @@ class KernelArgs:
     observer_params: np.ndarray
     initial_state: np.ndarray
     n_records: int
+    trajectory_params: np.ndarray
 
     def allocate_outputs(self):
         B, n = self.initial_state.shape[:2]
@@ -124,7 +176,9 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     first = configs[0]
     n = first.n_joints
     B = len(configs)
-    plant_params = np.empty((B, two_link.N_PARAMS))
+    plant_params = np.empty((B, plant_row(first.plant).size))
+    blocks = [trajectory_rows(c) for c in configs]
+    trajectory_params = np.zeros((B, n, max(b.shape[1] for b in blocks)))
     run_params = np.empty((B, len(L.RUN_PARAM_NAMES)))
     run_ints = np.empty((B, len(L.RUN_INT_NAMES)), dtype=np.int64)
     joint_gains = np.empty((B, n, N_JOINT_GAINS))
@@ -132,6 +186,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     initial_state = np.empty((B, n, 2))
     for r, c in enumerate(configs):
         plant_params[r] = plant_row(c.plant)
+        trajectory_params[r, :, : blocks[r].shape[1]] = blocks[r]
         ct = c.controller
         run_params[r, L.R_BETA] = ct.beta
         run_params[r, L.R_NU] = ct.nu
@@ -164,6 +219,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         observer_params,
         initial_state,
         _n_records(first),
+        trajectory_params,
     )
 
 
@@ -180,6 +236,7 @@ def call_kernel(args: KernelArgs):
         args.joint_gains,
         args.observer_params,
         args.initial_state,
+        args.trajectory_params,
         *outputs,
     )
     return outputs

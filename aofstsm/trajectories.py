@@ -1,9 +1,22 @@
-"""Desired joint trajectories with closed-form derivatives (SPEC §1).
+"""Desired joint trajectories with closed-form derivatives (SPEC §1, issue 6).
 
 Kinds (``TRAJECTORY_KINDS``):
 
 - ``paper`` (2 joints): q_d = [0.5 sin 3t + 0.05 sin 6t,
   −0.2 cos 3t − 0.04 sin 6t − 0.2 cos 6t + 0.4].
+- ``sines`` (any n): q_d,i(t) = o_i + Σ_k A_ik sin(ω_ik t + φ_ik), ω in rad/s, with
+  q̇_d,i = Σ A ω cos(ω t + φ) and q̈_d,i = −Σ A ω² sin(ω t + φ).
+- ``min_jerk`` (any n): point to point from q_start to q_goal over [t_start, t_start + T_m]
+  (Flash & Hogan 1985), q_d = q_s + (q_g − q_s)(10 τ³ − 15 τ⁴ + 6 τ⁵), τ = (t − t_start)/T_m
+  clamped to [0, 1]; velocity and acceleration are zero at both ends.
+
+Per-run parameters, ``params`` of shape (n, K), one row per joint (the one place the layout is
+written down):
+
+- ``paper``: unused (K = 1);
+- ``sines``: ``[o_i, A_i1, ω_i1, φ_i1, A_i2, ω_i2, φ_i2, ...]`` (K = 1 + 3 S; a joint with fewer
+  terms is padded with A = 0);
+- ``min_jerk``: ``[q_start_i, q_goal_i, t_start, T_m]`` (K = 4).
 """
 
 from __future__ import annotations
@@ -14,15 +27,14 @@ import numpy as np
 
 from aofstsm._jit import njit
 
-TRAJECTORY_KINDS = {"paper": 0}
-PAPER = 0
+TRAJECTORY_KINDS = {"paper": 0, "sines": 1, "min_jerk": 2}
+PAPER, SINES, MIN_JERK = 0, 1, 2
 #: Number of joints each kind is defined for (0 = any).
-TRAJECTORY_JOINTS = {"paper": 2}
+TRAJECTORY_JOINTS = {"paper": 2, "sines": 0, "min_jerk": 0}
 
 
 @njit
-def desired(kind, t, qd, qd_dot, qd_ddot):
-    """Write q_d(t), q̇_d(t), q̈_d(t) into the three (n,) arrays."""
+def _paper(t, qd, qd_dot, qd_ddot):
     s3 = math.sin(3.0 * t)
     c3 = math.cos(3.0 * t)
     s6 = math.sin(6.0 * t)
@@ -35,15 +47,107 @@ def desired(kind, t, qd, qd_dot, qd_ddot):
     qd_ddot[1] = 1.8 * c3 + 1.44 * s6 + 7.2 * c6
 
 
-def desired_trajectory(t, kind="paper"):
-    """q_d, q̇_d, q̈_d at the times ``t`` (array-level helper); each of shape (len(t), n)."""
+@njit
+def _sines(t, params, qd, qd_dot, qd_ddot):
+    n_terms = (params.shape[1] - 1) // 3
+    for i in range(qd.shape[0]):
+        x = params[i, 0]
+        v = 0.0
+        a = 0.0
+        for k in range(n_terms):
+            amp = params[i, 1 + 3 * k]
+            w = params[i, 2 + 3 * k]
+            arg = w * t + params[i, 3 + 3 * k]
+            s = math.sin(arg)
+            x += amp * s
+            v += amp * w * math.cos(arg)
+            a -= amp * w * w * s
+        qd[i] = x
+        qd_dot[i] = v
+        qd_ddot[i] = a
+
+
+@njit
+def _min_jerk(t, params, qd, qd_dot, qd_ddot):
+    for i in range(qd.shape[0]):
+        q_start = params[i, 0]
+        delta = params[i, 1] - q_start
+        duration = params[i, 3]
+        tau = (t - params[i, 2]) / duration
+        if tau <= 0.0:
+            qd[i] = q_start
+            qd_dot[i] = 0.0
+            qd_ddot[i] = 0.0
+        elif tau >= 1.0:
+            qd[i] = q_start + delta
+            qd_dot[i] = 0.0
+            qd_ddot[i] = 0.0
+        else:
+            t2 = tau * tau
+            t3 = t2 * tau
+            qd[i] = q_start + delta * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2)
+            qd_dot[i] = delta * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2) / duration
+            qd_ddot[i] = delta * (60.0 * tau - 180.0 * t2 + 120.0 * t3) / (duration * duration)
+
+
+@njit
+def desired(kind, t, params, qd, qd_dot, qd_ddot):
+    """Write q_d(t), q̇_d(t), q̈_d(t) into the three (n,) arrays (the family's one switch).
+
+    ``params`` is this run's (n, K) parameter block (layout in the module docstring).
+    """
+    if kind == SINES:
+        _sines(t, params, qd, qd_dot, qd_ddot)
+    elif kind == MIN_JERK:
+        _min_jerk(t, params, qd, qd_dot, qd_ddot)
+    else:
+        _paper(t, qd, qd_dot, qd_ddot)
+
+
+def parameter_rows(
+    kind, n, *, offset=None, terms=None, start=None, goal=None, t_start=0.0, duration=1.0
+):
+    """Pack already-validated per-joint values into the (n, K) block of ``kind``.
+
+    ``terms`` (``sines``): per joint a list of (A, ω, φ) triples; ``offset``, ``start``, ``goal``:
+    n numbers.
+    """
+    if kind == "sines":
+        width = max((len(t) for t in terms), default=0)
+        rows = np.zeros((n, 1 + 3 * max(width, 1)))
+        for i in range(n):
+            rows[i, 0] = offset[i]
+            for k, (amp, w, phi) in enumerate(terms[i]):
+                rows[i, 1 + 3 * k : 4 + 3 * k] = (amp, w, phi)
+        return rows
+    if kind == "min_jerk":
+        rows = np.empty((n, 4))
+        rows[:, 0] = start
+        rows[:, 1] = goal
+        rows[:, 2] = t_start
+        rows[:, 3] = duration
+        return rows
+    return np.zeros((n, 1))
+
+
+def desired_trajectory(t, kind="paper", params=None):
+    """q_d, q̇_d, q̈_d at the times ``t`` (array-level helper); each of shape (len(t), n).
+
+    ``params``: the (n, K) block for ``sines`` and ``min_jerk`` (see :func:`parameter_rows`, or
+    :func:`aofstsm.engine.trajectory_rows` for a config).
+    """
     if kind not in TRAJECTORY_KINDS:
         raise ValueError(
             f"trajectory kind = {kind!r} is not allowed: one of {sorted(TRAJECTORY_KINDS)}"
         )
     t = np.atleast_1d(np.asarray(t, dtype=np.float64))
-    n = TRAJECTORY_JOINTS[kind]
+    if params is None:
+        if TRAJECTORY_JOINTS[kind] == 0:
+            raise ValueError(f"trajectory kind = {kind!r} needs its (n, K) params")
+        params = np.zeros((TRAJECTORY_JOINTS[kind], 1))
+    params = np.ascontiguousarray(params, dtype=np.float64)
+    n = params.shape[0]
     out = np.empty((3, t.size, n))
     for k in range(t.size):
-        desired(TRAJECTORY_KINDS[kind], t[k], out[0, k], out[1, k], out[2, k])
+        desired(TRAJECTORY_KINDS[kind], t[k], params, out[0, k], out[1, k], out[2, k])
     return out[0], out[1], out[2]

@@ -46,6 +46,7 @@ def simulate_run(
     joint_gains,
     observer_params,
     initial_state,
+    trajectory_params,
     out_metrics,
     out_status,
     out_t_stop,
@@ -55,7 +56,8 @@ def simulate_run(
 
     Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
     (B, len(RUN_INT_NAMES)), ``joint_gains`` (B, n, N_JOINT_GAINS), ``observer_params``
-    (B, n, 4), ``initial_state`` (B, n, 2); outputs ``out_metrics`` (B, n, N_METRICS),
+    (B, n, 4), ``initial_state`` (B, n, 2), ``trajectory_params`` (B, n, K) (layout in
+    :mod:`aofstsm.trajectories`); outputs ``out_metrics`` (B, n, N_METRICS),
     ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended), ``out_timeseries``
     (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off.
     """
@@ -71,6 +73,7 @@ def simulate_run(
     n_records = out_timeseries.shape[1]
 
     p = plant_params[r]
+    traj = trajectory_params[r]
     gains = joint_gains[r]
     beta = run_params[r, L.R_BETA]
     nu = run_params[r, L.R_NU]
@@ -164,7 +167,7 @@ def simulate_run(
                 q_hat[i] = y[i]
                 qdot_hat[i] = qdot[i]
         # 3. Errors and the fractional memory's input.
-        desired(trajectory_kind, t, qd, qd_dot, qd_ddot)
+        desired(trajectory_kind, t, traj, qd, qd_dot, qd_ddot)
         for i in range(n):
             x[i] = sig(q_hat[i] - qd[i], nu)
         if caputo:
@@ -258,6 +261,7 @@ def run_batch(
     joint_gains,
     observer_params,
     initial_state,
+    trajectory_params,
     out_metrics,
     out_status,
     out_t_stop,
@@ -276,6 +280,7 @@ def run_batch(
             joint_gains,
             observer_params,
             initial_state,
+            trajectory_params,
             out_metrics,
             out_status,
             out_t_stop,

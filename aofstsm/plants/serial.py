@@ -103,6 +103,40 @@ _INERTIA = 10  # m, h = m c (3), Ī = inertia about the base origin (xx yy zz xy
 _SCRATCH = 48
 
 
+def pack_row(convention, gravity_vector, coulomb_velocity, disturbance_scale, links, disturbance):
+    """The parameter row (layout above) from plain, validated values.
+
+    ``links``: per joint a dict with ``joint`` ("revolute"/"prismatic"), ``a``, ``alpha``, ``d``,
+    ``theta``, ``offset``, ``m``, ``r`` (3), ``I`` (6), ``Jm``, ``G``, ``B``, ``Tc`` ((+, −));
+    ``disturbance``: per joint (c_i, A_i, ω_i).
+    """
+    import numpy as np
+
+    n = len(links)
+    p = np.zeros(row_length(n))
+    p[H_N] = n
+    p[H_CONVENTION] = MODIFIED if convention == "modified" else STANDARD
+    p[H_GX : H_GZ + 1] = gravity_vector
+    p[H_COULOMB_VELOCITY] = coulomb_velocity
+    p[H_DIST_SCALE] = disturbance_scale
+    for i, link in enumerate(links):
+        b = HEADER + JOINT_BLOCK * i
+        p[b + J_TYPE] = PRISMATIC if link["joint"] == "prismatic" else REVOLUTE
+        for key, col in (("a", J_A), ("alpha", J_ALPHA), ("d", J_D), ("theta", J_THETA)):
+            p[b + col] = link[key]
+        p[b + J_OFFSET] = link["offset"]
+        p[b + J_M] = link["m"]
+        p[b + J_RX : b + J_RZ + 1] = link["r"]
+        p[b + J_IXX : b + J_IXZ + 1] = link["I"]
+        G = link["G"]
+        p[b + J_ARMATURE] = link["Jm"] * G * G
+        p[b + J_VISCOUS] = link["B"] * G * G
+        p[b + J_COULOMB_POS] = abs(G) * link["Tc"][0]
+        p[b + J_COULOMB_NEG] = abs(G) * link["Tc"][1]
+        p[b + J_DIST_VISCOUS : b + J_DIST_FREQUENCY + 1] = disturbance[i]
+    return p
+
+
 @njit
 def work_length(n):
     """Length of the ``work`` array the functions below need for n joints."""
