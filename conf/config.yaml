@@ -3,14 +3,12 @@
 # departs from the printed paper.
 defaults:
   - plant: two_link
+  - trajectory: paper    # q_d of Sect. 5.1, closed-form derivatives (sines, min_jerk: any n)
   - controller: aofstsm
   - observer: state
   - memory: full
   - noise: none
   - _self_
-
-trajectory:
-  kind: paper          # q_d of Sect. 5.1, closed-form derivatives
 
 metrics:
   transient: 1.0       # metrics "after" use t >= transient [s]

@@ -1,0 +1,29 @@
+# @package _global_
+# Issue 6: the model-free claim beyond two joints. AOFSTSM on the PUMA 560 (conf/plant/puma560.yaml)
+# tracking a sum of sines about the nominal pose qn; experiments/puma560.py runs it for every
+# controller kind x {SF, OF} x {no noise, paper noise}. Run one case: aofstsm +experiment=puma560
+#
+# Settings and why (none of them is the paper's, which has a 2-DOF arm):
+#  - N = diag M(qn) (the toolbox's inertia at qn, rounded): tau = N u makes u an acceleration,
+#    so N must scale with each joint's inertia; the paper's N = 0.1 starves the big joints;
+#  - k2_bar = 20 (paper 60): with 60 the OF loop under the paper's noise diverges within 0.5 s
+#    for every L tried (2e3 ... 3e4); 20 keeps all four cases stable;
+#  - L = 4e3 on every joint: L = 2e3 and below diverges in OF (noise-free at 1e3, noisy at 2e3).
+defaults:
+  - override /plant: puma560
+  - override /trajectory: sines
+
+trajectory:
+  offset: [0.0, 0.7853981633974483, -3.141592653589793, 0.0, 0.7853981633974483, 0.0]
+  amplitude: [0.3, 0.2, 0.3, 0.4, 0.3, 0.5]
+  frequency: [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
+  phase: 0.0
+
+controller:
+  N: [3.7, 4.4, 0.94, 0.19, 0.17, 0.19]
+  k2_bar: 20.0
+
+observer:
+  L: 4000.0
+
+T: 10.0
