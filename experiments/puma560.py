@@ -90,6 +90,7 @@ def figures(cases, batch, out: Path):
                 ax.semilogy(
                     r.t, np.linalg.norm(r.timeseries[:, :, e], axis=1) + 1e-12, lw=0.7, label=key[0]
                 )
+        ax.set_ylim(1e-4, 1.0)
         ax.set_title(f"{fb} feedback, noise: {nz}")
         ax.set_ylabel("‖q − q_d‖ [rad]")
         ax.legend()
