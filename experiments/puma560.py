@@ -34,7 +34,14 @@ from aofstsm.kernels.layout import SIGNAL_NAMES  # noqa: E402
 CONTROLLERS = [k for k in ("aofstsm", "fonftsm", "ofstsm") if k in CONTROLLER_KINDS]
 FEEDBACK = ("state", "output")
 NOISE = ("none", "paper")
-METRICS = ("rmse_after", "max_abs_e_after", "convergence_time", "chattering", "peak_torque", "control_effort")
+METRICS = (
+    "rmse_after",
+    "max_abs_e_after",
+    "convergence_time",
+    "chattering",
+    "peak_torque",
+    "control_effort",
+)
 
 
 def configs(overrides=()):
