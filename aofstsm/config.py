@@ -6,7 +6,8 @@ and range and raises :class:`ConfigError` naming the field, its value and what i
 engine calls it before anything is compiled. :func:`from_dict` builds a config from nested
 mappings (YAML, Hydra) and refuses unknown keys.
 
-Per-joint gains accept a scalar (broadcast to every joint) or a list with one value per joint.
+Per-joint gains accept a scalar (broadcast to every joint) or a list with one value per joint;
+the number of joints comes from the plant (2 for ``two_link``, one per link for ``serial``).
 """
 
 from __future__ import annotations

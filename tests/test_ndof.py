@@ -267,3 +267,13 @@ def test_experiment_config_composes():
     assert c.n_joints == 6 and c.trajectory.kind == "sines"
     assert c.observer.feedback == "output" and c.observer.L == 4000.0
     assert c.controller.N[1] == 4.4
+
+
+def test_array_helpers_take_serial_arms():
+    plant = puma()
+    q = np.array(plant.q0)
+    M = aofstsm.mass_matrix(q, plant)
+    assert M.shape == (6, 6) and M[1, 1] == pytest.approx(4.4137419336, rel=1e-9)
+    assert aofstsm.gravity(q, plant)[1] == pytest.approx(31.639880378, rel=1e-9)
+    assert aofstsm.coriolis_times_qdot(q, np.zeros(6), plant) == pytest.approx(np.zeros(6))
+    assert aofstsm.mass_matrix([0.1, 0.2]).shape == (2, 2)
