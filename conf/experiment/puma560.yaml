@@ -13,6 +13,10 @@ defaults:
   - override /plant: puma560
   - override /trajectory: sines
 
+# Start 0.1 rad off the trajectory on every joint (q_d(0) = qn), so convergence is visible.
+plant:
+  q0: [0.1, 0.8853981633974483, -3.041592653589793, 0.1, 0.8853981633974483, 0.1]
+
 trajectory:
   offset: [0.0, 0.7853981633974483, -3.141592653589793, 0.0, 0.7853981633974483, 0.0]
   amplitude: [0.3, 0.2, 0.3, 0.4, 0.3, 0.5]
@@ -25,5 +29,8 @@ controller:
 
 observer:
   L: 4000.0
+
+metrics:
+  convergence_tol: 0.05   # rad; the default 0.01 is about the steady error here
 
 T: 10.0
