@@ -18,6 +18,7 @@ PRESETS = [
     "interpretations",
     "claim1_search",
     "claim2_search",
+    "puma560",
 ]
 SHORT = ["T=1.2"]  # past the 1 s transient, so "after" metrics exist
 

@@ -29,7 +29,7 @@ from aofstsm.controllers.fonftsm import fonftsm_step
 from aofstsm.controllers.super_twisting import FONFTSM, K2, controller_step, sig
 from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
-from aofstsm.kernels.dynamics import rk4_step
+from aofstsm.kernels.dynamics import plant_work_length, rk4_step
 from aofstsm.noise import seed_state, standard_normal
 from aofstsm.observers.red import red_gains, red_step
 from aofstsm.trajectories import desired
@@ -47,6 +47,7 @@ def simulate_run(
     joint_gains,
     observer_params,
     initial_state,
+    trajectory_params,
     out_metrics,
     out_status,
     out_t_stop,
@@ -56,7 +57,8 @@ def simulate_run(
 
     Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
     (B, len(RUN_INT_NAMES)), ``joint_gains`` (B, n, N_JOINT_GAINS), ``observer_params``
-    (B, n, 4), ``initial_state`` (B, n, 2); outputs ``out_metrics`` (B, n, N_METRICS),
+    (B, n, 4), ``initial_state`` (B, n, 2), ``trajectory_params`` (B, n, K) (layout in
+    :mod:`aofstsm.trajectories`); outputs ``out_metrics`` (B, n, N_METRICS),
     ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended), ``out_timeseries``
     (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off.
     """
@@ -72,6 +74,7 @@ def simulate_run(
     n_records = out_timeseries.shape[1]
 
     p = plant_params[r]
+    traj = trajectory_params[r]
     gains = joint_gains[r]
     beta = run_params[r, L.R_BETA]
     nu = run_params[r, L.R_NU]
@@ -152,7 +155,7 @@ def simulate_run(
     qs = np.empty(n)
     vs = np.empty(n)
     M = np.empty((n, n))
-    work = np.empty(n)
+    work = np.empty(plant_work_length(plant_kind, n))
     acc = np.empty((n, metrics.N_ACC))
     metrics.reset(acc)
     rng = seed_state(run_ints[r, L.I_SEED])
@@ -186,7 +189,7 @@ def simulate_run(
                 qddot_hat[i] = (qdot[i] - qdot_prev[i]) / h
                 qdot_prev[i] = qdot[i]
         # 3. Errors and the fractional memory's input.
-        desired(trajectory_kind, t, qd, qd_dot, qd_ddot)
+        desired(trajectory_kind, t, traj, qd, qd_dot, qd_ddot)
         for i in range(n):
             x[i] = sig(q_hat[i] - qd[i], exponent1)
         for i in range(n2):
@@ -322,6 +325,7 @@ def run_batch(
     joint_gains,
     observer_params,
     initial_state,
+    trajectory_params,
     out_metrics,
     out_status,
     out_t_stop,
@@ -340,6 +344,7 @@ def run_batch(
             joint_gains,
             observer_params,
             initial_state,
+            trajectory_params,
             out_metrics,
             out_status,
             out_t_stop,

@@ -166,6 +166,24 @@ def robustness(table: pd.DataFrame) -> str:
     )
 
 
+def puma(table: pd.DataFrame) -> str:
+    t = _rows(table, "puma560")
+    if t.empty:
+        return "(not run)\n"
+    return markdown_table(
+        t,
+        [
+            "label",
+            "status",
+            "rmse_after",
+            "max_abs_e_after",
+            "convergence_time",
+            "chattering",
+            "peak_torque",
+        ],
+    )
+
+
 def paper_report(table: pd.DataFrame, command: str, seconds: float, figures: dict) -> str:
     """Markdown report for the ``paper`` study."""
     v1, l1 = claim1(table)
@@ -214,6 +232,12 @@ Each row changes one of them on the paper's run (`conf/experiment/interpretation
 ## Robustness (noise power 0…10× the paper's; link masses ±50 %)
 
 {robustness(table)}
+## Beyond two joints: PUMA 560 (`conf/experiment/puma560.yaml`)
+
+The model-free claim on a 6-DOF arm (serial-arm plant, sum-of-sines trajectory, per-joint N =
+diag M(qn)); overall metrics:
+
+{puma(table)}
 ## Figures
 
 {fig_lines}

@@ -9,7 +9,7 @@ study:
   title: "AOFSTSM paper, Section 5, reproduced"
   report: true
   include: [fig2_beta, figs3_5_clean, figs6_8_noise, robustness, interpretations, claim1_search,
-            claim2_search]
+            claim2_search, puma560]
 hydra:
   sweeper:
     params:
