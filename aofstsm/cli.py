@@ -1,7 +1,15 @@
 """The ``aofstsm`` command: a Hydra app over ``conf/`` (``python -m aofstsm`` is the same).
 
 The work function :func:`run_job` is separate from the thin ``@hydra.main`` so tests call it
-directly. A bad value exits with status 2 and a message naming the key before anything compiles.
+directly. Every key is typed by the structured schema :mod:`aofstsm.schema` (an unknown key or a
+wrong type fails while Hydra composes, exit status 1, key named); ranges and options (SPEC §7)
+are checked right after composition (exit status 2, key named), before anything compiles.
+
+A single run writes ``summary/`` and ``timeseries/`` Parquet (:mod:`aofstsm.dataset`) in its run
+directory. Under ``--multirun`` the default launcher is the batch launcher
+(``hydra_plugins/aofstsm_batch``), which never calls this task function; with
+``hydra/launcher=basic`` (or another stock launcher) each job comes here and writes its rows
+into the sweep directory's dataset, so both launchers leave the same layout.
 """
 
 from __future__ import annotations
@@ -15,18 +23,27 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
+from aofstsm import schema
 from aofstsm.config import ConfigError, RunConfig, from_dict, validate
 
 log = logging.getLogger("aofstsm")
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
+schema.register()
+
+
+def split_app_config(data: dict) -> tuple[RunConfig, dict]:
+    """A composed plain config → (validated :class:`RunConfig`, app keys such as ``resume``)."""
+    data = dict(data)
+    data.pop("hydra", None)
+    app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
+    return validate(from_dict(data)), app
+
 
 def to_run_config(cfg: DictConfig) -> RunConfig:
     """Hydra's composed config → validated :class:`RunConfig` (raises :class:`ConfigError`)."""
-    data = OmegaConf.to_container(cfg, resolve=True)
-    data.pop("hydra", None)
-    return validate(from_dict(data))
+    return split_app_config(OmegaConf.to_container(cfg, resolve=True))[0]
 
 
 def format_metrics(result) -> str:
@@ -41,15 +58,38 @@ def format_metrics(result) -> str:
     return "\n".join(lines)
 
 
-def run_job(config: RunConfig, out=print):
-    """Simulate one run and print its status and metrics; returns the result."""
+def run_job(
+    config: RunConfig,
+    out=print,
+    *,
+    root=None,
+    job: int = 0,
+    overrides=(),
+    resume: bool = False,
+    metadata: dict | None = None,
+):
+    """Simulate one run and print its status and metrics; returns the result.
+
+    With ``root``, the run's summary row and time series are written to ``root/summary/`` and
+    ``root/timeseries/`` (:mod:`aofstsm.dataset`); with ``resume`` a run whose row is already
+    there is not simulated again (returns None).
+    """
+    from aofstsm import dataset
     from aofstsm.engine import ensure_compiled, simulate
 
+    rid = dataset.run_id(config)
+    if root is not None and resume and rid in dataset.written_run_ids(root):
+        out(f"run {rid} is already in {root}/summary (resume): not simulated again")
+        return None
     info = ensure_compiled()
     out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
     start = time.perf_counter()
     result = simulate(config)
     wall = time.perf_counter() - start
+    if root is not None:
+        writer = dataset.DatasetWriter(root, metadata)
+        writer.add(dataset.Record(job, rid, list(overrides), config, result, None, time.time()))
+        writer.close()
     c = config
     out(
         f"{c.controller.kind} {c.observer.feedback}-feedback beta={c.controller.beta} "
@@ -60,20 +100,55 @@ def run_job(config: RunConfig, out=print):
     return result
 
 
+def _job_context():
+    """(multirun?, results root, job number, task overrides) from Hydra's runtime config."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    multirun = hc.mode == RunMode.MULTIRUN
+    root = hc.sweep.dir if multirun else hc.runtime.output_dir
+    job = int(hc.job.num) if multirun and hc.job.get("num") is not None else 0
+    overrides = [o for o in hc.overrides.task if not o.startswith("resume=")]
+    return multirun, Path(str(root)).absolute(), job, overrides
+
+
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="config")
 def _hydra_main(cfg: DictConfig):
-    try:
-        config = to_run_config(cfg)
-    except ConfigError as err:
-        print(f"aofstsm: invalid config: {err}", file=sys.stderr)
-        sys.exit(2)
-    run_job(config)
-    try:
-        from hydra.core.hydra_config import HydraConfig
+    import json
 
-        print(f"outputs: {HydraConfig.get().runtime.output_dir}")
-    except ValueError:
-        pass
+    from aofstsm import dataset
+
+    multirun, root, job, overrides = _job_context()
+    data = OmegaConf.to_container(cfg, resolve=True)
+    try:
+        config, app = split_app_config(data)
+    except ConfigError as err:
+        if not multirun:
+            print(f"aofstsm: invalid config: {err}", file=sys.stderr)
+            sys.exit(2)
+        # One job of a sweep (basic launcher): record it as invalid and fail only this job.
+        writer = dataset.DatasetWriter(root)
+        writer.add(
+            dataset.Record(job, dataset.invalid_run_id(overrides), overrides, error=str(err))
+        )
+        writer.close()
+        raise
+    metadata = {
+        "aofstsm.config": OmegaConf.to_yaml(cfg),
+        "aofstsm.sweep": json.dumps(
+            {"overrides": overrides, "launcher": "task function", "multirun": multirun}
+        ),
+    }
+    result = run_job(
+        config, root=root, job=job, overrides=overrides, resume=app["resume"], metadata=metadata
+    )
+    print(f"results: {root} (summary/, timeseries/)")
+    if result is None:
+        return None
+    row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
+    row.update(result.overall)
+    return row
 
 
 def main():

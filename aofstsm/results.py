@@ -2,16 +2,23 @@
 
 Summary rows carry every resolved config field as its own column (``controller.beta`` ...), the
 status, stop time, seed and all metrics (overall and per joint). Time series are long format:
-one row per (run, sample, joint) with one column per signal.
+one row per (run, sample, joint) with one column per signal. :func:`load` reads the Parquet
+dataset a run or a sweep writes (layout in :mod:`aofstsm.dataset`); :func:`pivot` turns its
+summary into a metric table (e.g. RMSE vs β per ν).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.dataset as ds
+import pyarrow.parquet as pq
 
+from aofstsm import dataset
 from aofstsm.config import flatten
 from aofstsm.kernels.layout import SIGNAL_NAMES
 from aofstsm.result import Result
@@ -48,3 +55,137 @@ def to_frame(results: Sequence[Result], kind: str = "summary") -> pd.DataFrame:
             return pd.DataFrame(columns=["run_id", "t", "joint", *SIGNAL_NAMES])
         return pd.concat(frames, ignore_index=True)
     raise ValueError(f"kind = {kind!r} is not allowed: 'summary' or 'timeseries'")
+
+
+# --------------------------------------------------------------------------------------------
+# Reading a results dataset (see aofstsm.dataset for the layout)
+# --------------------------------------------------------------------------------------------
+
+
+def _roots(path) -> list[Path]:
+    """Result roots at or below ``path``: directories holding a ``summary/`` folder."""
+    path = Path(path)
+    if path.is_file():
+        raise ValueError(f"path = {str(path)!r} is not allowed: a run or sweep directory")
+    if path.name in (dataset.SUMMARY, dataset.TIMESERIES):
+        path = path.parent
+    if (path / dataset.SUMMARY).is_dir():
+        return [path]
+    return sorted(p.parent for p in path.rglob(dataset.SUMMARY) if p.is_dir())
+
+
+def _read_parts(paths, columns=None, filter=None) -> pa.Table:
+    schema = pa.unify_schemas([pq.read_schema(p) for p in paths], promote_options="permissive")
+    table = ds.dataset([str(p) for p in paths], schema=schema, format="parquet").to_table(
+        columns=columns, filter=filter
+    )
+    return table
+
+
+def _summary(roots) -> pd.DataFrame:
+    frames = []
+    for root in roots:
+        parts = dataset.part_files(root, dataset.SUMMARY)
+        if not parts:
+            continue
+        df = _read_parts(parts).to_pandas()
+        df["_part"] = np.repeat(
+            [str(p.relative_to(root)) for p in parts],
+            [pq.ParquetFile(p).metadata.num_rows for p in parts],
+        )
+        df["_root"] = str(root)
+        frames.append(df)
+    if not frames:
+        return pd.DataFrame(columns=["run_id", "job", "status", "message"])
+    df = pd.concat(frames, ignore_index=True)
+    # Re-runs into the same directory: keep the latest row of each run, and drop refused jobs
+    # that a later run with the same overrides replaced.
+    df = df.sort_values("finished_at", kind="stable").drop_duplicates(
+        ["_root", "run_id"], keep="last"
+    )
+    good = set(
+        zip(
+            df["_root"],
+            df["overrides"].where(df["status"] != dataset.STATUS_INVALID),
+            strict=True,
+        )
+    )
+    stale = [
+        s == dataset.STATUS_INVALID and (r, o) in good
+        for r, o, s in zip(df["_root"], df["overrides"], df["status"], strict=True)
+    ]
+    df = df[~np.asarray(stale, dtype=bool)]
+    return df.sort_values(["_root", "job"], kind="stable").reset_index(drop=True)
+
+
+def load(path, kind: str = "summary", *, run=None, job=None, columns=None) -> pd.DataFrame:
+    """Read a run's or a sweep's results as a DataFrame.
+
+    Parameters
+    ----------
+    path : path-like
+        A run or sweep directory (or its ``summary/``), or a folder above several of them.
+    kind : {"summary", "timeseries"}
+        One row per run, or the long-format time series.
+    run : str or sequence of str, optional
+        For ``"timeseries"``: only these run ids (row groups of other runs are not read).
+    job : int or sequence of int, optional
+        For ``"timeseries"``: only these job numbers (looked up in the summary).
+    columns : sequence of str, optional
+        Only these columns.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Summary rows sorted by job (latest row per run when a directory was re-run), or the
+        time series sorted by run id, t and joint.
+    """
+    roots = _roots(path)
+    summary = _summary(roots)
+    if kind == "summary":
+        out = summary.drop(columns=["_part", "_root"], errors="ignore")
+        return out if columns is None else out[list(columns)]
+    if kind != "timeseries":
+        raise ValueError(f"kind = {kind!r} is not allowed: 'summary' or 'timeseries'")
+    chosen = summary[summary["status"] != dataset.STATUS_INVALID] if len(summary) else summary
+    if run is not None:
+        runs = [run] if isinstance(run, str) else list(run)
+        chosen = chosen[chosen["run_id"].isin(runs)]
+    if job is not None:
+        jobs = [job] if isinstance(job, (int, np.integer)) else list(job)
+        chosen = chosen[chosen["job"].isin(jobs)]
+    frames = []
+    # Only the time-series part paired with each run's kept summary row is read.
+    for (root, part), rows in chosen.groupby(["_root", "_part"], sort=True):
+        ts_path = Path(root, dataset.TIMESERIES, Path(part).name)
+        if not ts_path.exists():
+            continue
+        ids = sorted(set(rows["run_id"]))
+        table = pq.read_table(ts_path, columns=columns, filters=[("run_id", "in", ids)])
+        frames.append(table.to_pandas())
+    if not frames:
+        return pd.DataFrame(columns=["run_id", "t", "joint", *SIGNAL_NAMES])
+    df = pd.concat(frames, ignore_index=True)
+    keys = [k for k in ("run_id", "t", "joint") if k in df.columns]
+    return df.sort_values(keys, kind="stable").reset_index(drop=True) if keys else df
+
+
+def pivot(
+    df: pd.DataFrame,
+    metric: str = "rmse_after",
+    index: str = "controller.beta",
+    columns: str = "controller.nu",
+    *,
+    aggfunc: str = "mean",
+    status: Sequence[str] | None = ("ok",),
+) -> pd.DataFrame:
+    """A metric as a table: ``index`` down, ``columns`` across (e.g. RMSE vs β per ν).
+
+    Rows whose status is not in ``status`` (default: only ``ok`` runs) are left out, so a
+    diverged run shows as a gap rather than as a number.
+    """
+    for name in (metric, index, columns):
+        if name not in df.columns:
+            raise KeyError(f"column {name!r} not in the results; known: {sorted(df.columns)}")
+    rows = df if status is None else df[df["status"].isin(status)]
+    return rows.pivot_table(index=index, columns=columns, values=metric, aggfunc=aggfunc)

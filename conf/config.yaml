@@ -1,26 +1,42 @@
 # aofstsm default job: the paper's state-feedback AOFSTSM run (Sect. 5.1, beta = 0.99),
 # with SPEC's corrections (textbook gravity, tau = N u). Each group's file says where it
-# departs from the printed paper.
+# departs from the printed paper. Every key is typed by the schema `aofstsm_schema`
+# (generated from aofstsm/config.py); ranges are checked right after composition.
 defaults:
+  - aofstsm_schema
   - plant: two_link
+  - trajectory: paper
   - controller: aofstsm
   - observer: state
   - memory: full
   - noise: none
+  - output: full
   - _self_
-
-trajectory:
-  kind: paper          # q_d of Sect. 5.1, closed-form derivatives
+  - experiment: null          # presets in conf/experiment/ (e.g. experiment=paper_beta)
+  - override hydra/launcher: batch   # --multirun runs batches of the kernel (hydra/launcher=basic: one job at a time)
+  - override hydra/sweeper: batch    # Hydra's basic sweeper; leaves composing each job to the batch launcher
 
 metrics:
   transient: 1.0       # metrics "after" use t >= transient [s]
   convergence_tol: 0.01  # |e| bound for the convergence time [rad]
   divergence_bound: 100.0  # |q| above this [rad] flags the run as diverged
 
-output:
-  timeseries: true
-  decimation: 1
-
 dt: 0.001              # fixed step [s] (paper: RK, 0.001 s)
 T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
+resume: false          # skip runs whose summary row is already in the results directory
+
+hydra:
+  job:
+    name: aofstsm
+  help:
+    app_name: aofstsm
+    header: |
+      aofstsm: fractional-order super-twisting SMC of a robot manipulator (one run, or a
+      sweep with --multirun). Results: summary/ and timeseries/ Parquet in the run/sweep dir.
+    footer: |
+      Examples:
+        aofstsm observer=output controller.beta=0.5
+        aofstsm --multirun controller.beta=0.1,0.5,0.99 controller.nu=0.6,0.8
+        aofstsm experiment=paper_beta --multirun
+      Show the resolved config: aofstsm --cfg job. Hydra's own options: aofstsm --hydra-help

@@ -1,0 +1,63 @@
+"""Hydra structured-config schema, generated from the :class:`~aofstsm.config.RunConfig` tree.
+
+Registered in Hydra's ConfigStore as ``aofstsm_schema`` and listed first in ``conf/config.yaml``'s
+defaults, so every group file and every override is type-checked while Hydra composes: an unknown
+key (``controller.betta=0.5``) or a wrong type (``controller.beta=abc``, ``seed=1.5``) fails at
+composition with the key named. Ranges and options (SPEC §7) are checked by
+:func:`aofstsm.config.validate` right after composition, before anything compiles.
+
+The schema is derived field by field from the dataclasses, so a field added to ``config.py`` is
+in the schema without an edit here. Per-joint gains (a number or a list, ``PerJoint``) and other
+list fields are typed ``Any``: OmegaConf has no union types.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import MISSING, fields, is_dataclass
+from typing import Any
+
+from aofstsm import config as cfg
+
+#: Keys of the app config that are not part of a run (handled by the CLI / launcher).
+APP_KEYS = {"resume": (bool, False)}
+
+SCHEMA_NAME = "aofstsm_schema"
+
+
+def _default(f):
+    return f.default_factory() if f.default_factory is not MISSING else f.default
+
+
+def _factory(value):
+    return lambda: list(value)
+
+
+def schema_class(cls, name: str | None = None, extra: dict | None = None):
+    """A structured-config dataclass mirroring ``cls`` (a config dataclass)."""
+    hints = typing.get_type_hints(cls, vars(cfg))
+    specs = []
+    for f in fields(cls):
+        default = _default(f)
+        hint = hints[f.name]
+        if is_dataclass(default):
+            sub = schema_class(type(default))
+            specs.append((f.name, sub, dataclasses.field(default_factory=sub)))
+        elif hint in (float, int, str, bool):
+            specs.append((f.name, hint, dataclasses.field(default=default)))
+        elif isinstance(default, (list, tuple)):
+            specs.append((f.name, Any, dataclasses.field(default_factory=_factory(default))))
+        else:
+            specs.append((f.name, Any, dataclasses.field(default=default)))
+    for key, (typ, default) in (extra or {}).items():
+        specs.append((key, typ, dataclasses.field(default=default)))
+    return dataclasses.make_dataclass(name or f"{cls.__name__}Schema", specs)
+
+
+def register() -> None:
+    """Store the schema in Hydra's ConfigStore (idempotent)."""
+    from hydra.core.config_store import ConfigStore
+
+    node = schema_class(cfg.RunConfig, "AppSchema", APP_KEYS)
+    ConfigStore.instance().store(name=SCHEMA_NAME, node=node, provider="aofstsm")

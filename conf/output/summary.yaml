@@ -1,0 +1,3 @@
+# Metrics only (summary/), no time series: the setting for large sweeps.
+timeseries: false
+decimation: 1

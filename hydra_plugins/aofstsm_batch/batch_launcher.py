@@ -1,0 +1,322 @@
+"""Hydra launcher ``batch`` and sweeper ``batch`` for aofstsm.
+
+``hydra/launcher=batch`` receives Hydra's batch of job overrides, composes and validates every
+job, and hands them to :func:`aofstsm.sweep.run_sweep`, which runs the jobs that share a
+structure as chunks of one ``prange`` kernel call each (in this process, or on Ray with
+``hydra.launcher.executor=ray``) and writes one Parquet dataset at the sweep directory. Jobs
+that fail composition or validation are reported (status ``invalid``) and do not stop the
+others; they come back as FAILED JobReturns, so the sweep still exits non-zero.
+
+Composing a job through Hydra costs tens of milliseconds, more than a short run. Jobs whose
+overrides differ only in config values (not in config-group choices or ``hydra.*``) are
+therefore composed once per group choice and get their values applied with Hydra's own override
+code (``ConfigLoaderImpl._apply_overrides_to_config``): the same result, a hundredth of the cost.
+A job whose config refers to Hydra's runtime (``${hydra:...}``) is composed in full.
+
+``hydra/sweeper=batch`` is Hydra's basic sweeper (same grammar, ``hydra.sweeper.params``,
+``max_batch_size``) that leaves validating each job's composition to the batch launcher instead
+of composing every job a second time up front; with any other launcher it behaves exactly like
+the basic sweeper.
+
+Heavy imports (numba, pyarrow, the engine) happen inside :meth:`BatchLauncher.launch`: Hydra
+imports every plugin module of the environment at start-up. NOTE: no ``from __future__ import
+annotations`` here: Hydra's plugin scan executes this module outside ``sys.modules``, where
+dataclasses cannot resolve string annotations.
+"""
+
+import copy
+import json
+import logging
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
+from hydra.core.config_store import ConfigStore
+from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
+from hydra.plugins.launcher import Launcher
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+log = logging.getLogger(__name__)
+
+_HYDRA_INTERPOLATION = re.compile(r"\$\{[^}]*hydra")
+
+
+@dataclass
+class RayConf:
+    #: ``ray.init(address=...)``: null starts a local Ray; "auto" or "ray://host:10001" a cluster.
+    address: str | None = None
+    #: CPUs of a local Ray (null: all).
+    num_cpus: int | None = None
+    #: CPUs (and Numba threads) per task; each task is one chunk, one kernel call.
+    cpus_per_task: int = 1
+    #: More ray.init arguments, e.g. {runtime_env: {env_vars: {NUMBA_CACHE_DIR: /tmp/nb}}}.
+    init_kwargs: dict = field(default_factory=dict)
+
+
+@dataclass
+class BatchLauncherConf:
+    _target_: str = "hydra_plugins.aofstsm_batch.batch_launcher.BatchLauncher"
+    #: "local" (this process, all Numba threads) or "ray".
+    executor: str = "local"
+    #: Runs per kernel call; null: automatic (sized to threads and memory).
+    chunk_size: int | None = None
+    #: Numba threads of the local executor (null: all).
+    threads: int | None = None
+    #: Time-series memory per kernel call at most [bytes].
+    max_chunk_bytes: int = 1 << 30
+    #: "auto" (redraw on a terminal, a line every 10 s otherwise), "bar" or "off".
+    progress: str = "auto"
+    #: Also write <sweep dir>/<job>/.hydra/ per job, like the basic launcher (slow for big sweeps).
+    job_dirs: bool = False
+    ray: RayConf = field(default_factory=RayConf)
+
+
+@dataclass
+class BatchSweeperConf(BasicSweeperConf):
+    _target_: str = "hydra_plugins.aofstsm_batch.batch_launcher.BatchSweeper"
+
+
+ConfigStore.instance().store(
+    group="hydra/launcher", name="batch", node=BatchLauncherConf, provider="aofstsm"
+)
+ConfigStore.instance().store(
+    group="hydra/sweeper", name="batch", node=BatchSweeperConf, provider="aofstsm"
+)
+
+
+class InvalidJob(ValueError):
+    """A job of a batch sweep refused at composition or validation (its row: status invalid)."""
+
+
+class BatchSweeper(BasicSweeper):
+    """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher."""
+
+    def sweep(self, arguments):
+        try:
+            return super().sweep(arguments)
+        except InvalidJob as err:
+            # The launcher has run and written every valid job and logged each invalid one;
+            # end with a short message and a non-zero status instead of a Hydra traceback.
+            print(f"aofstsm: invalid jobs in the sweep; first: {err}", file=sys.stderr)
+            sys.exit(1)
+
+    def validate_batch_is_legal(self, batch) -> None:
+        if isinstance(getattr(self, "launcher", None), BatchLauncher):
+            return
+        super().validate_batch_is_legal(batch)
+
+
+class _Composer:
+    """Composes jobs exactly as Hydra does, sharing the work between jobs with equal choices."""
+
+    def __init__(self, hydra_context, master: DictConfig):
+        from hydra._internal.config_loader_impl import ConfigLoaderImpl
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        self.loader = hydra_context.config_loader
+        self.master = master
+        self.apply = ConfigLoaderImpl._apply_overrides_to_config
+        self.parser = OverridesParser.create(config_loader=self.loader)
+        self.bases: dict[tuple, tuple] = {}
+
+    def _structural(self, o) -> bool:
+        return (
+            o.is_hydra_override()
+            or o.package is not None
+            or self.loader.repository.group_exists(o.key_or_group)
+        )
+
+    def full(self, overrides, num):
+        """The job's full config through Hydra (sets the job number like the basic launcher)."""
+        from hydra.core.hydra_config import HydraConfig
+
+        config = self.loader.load_sweep_config(self.master, list(overrides))
+        with open_dict(config):
+            config.hydra.job.id = num
+            config.hydra.job.num = num
+        HydraConfig.instance().set_config(config)
+        return config
+
+    def compose(self, overrides, num):
+        """``(task config, resolved plain dict, hydra config)`` of one job."""
+        parsed = self.parser.parse_overrides(list(overrides))
+        structural = tuple(o.input_line for o in parsed if self._structural(o))
+        values = [o for o in parsed if not self._structural(o)]
+        base = self.bases.get(structural)
+        if base is None:
+            config = self.loader.load_sweep_config(self.master, list(structural))
+            with open_dict(config):
+                task = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
+            OmegaConf.set_struct(task, True)
+            hydra_cfg = OmegaConf.masked_copy(config, ["hydra"])
+            slow = bool(_HYDRA_INTERPOLATION.search(OmegaConf.to_yaml(task, resolve=False)))
+            base = self.bases[structural] = (task, hydra_cfg, slow)
+        task, hydra_cfg, slow = base
+        if slow or any(_HYDRA_INTERPOLATION.search(o.input_line) for o in values):
+            config = self.full(overrides, num)
+            with open_dict(config):
+                job = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
+            data = OmegaConf.to_container(job, resolve=True)
+            return job, data, OmegaConf.masked_copy(config, ["hydra"])
+        job = copy.deepcopy(task)
+        self.apply(values, job)
+        return job, OmegaConf.to_container(job, resolve=True), hydra_cfg
+
+
+class BatchLauncher(Launcher):
+    """Runs a Hydra sweep as batches of the aofstsm kernel (see the module docstring)."""
+
+    def __init__(
+        self,
+        executor: str = "local",
+        chunk_size: int | None = None,
+        threads: int | None = None,
+        max_chunk_bytes: int = 1 << 30,
+        progress: str = "auto",
+        job_dirs: bool = False,
+        ray: Any = None,
+    ) -> None:
+        self.executor = executor
+        self.chunk_size = chunk_size
+        self.threads = threads
+        self.max_chunk_bytes = max_chunk_bytes
+        self.progress = progress
+        self.job_dirs = job_dirs
+        self.ray = ray
+        self.config: DictConfig | None = None
+        self.hydra_context = None
+        self.task_function = None
+
+    def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
+        self.config = config
+        self.hydra_context = hydra_context
+        self.task_function = task_function
+
+    # ----------------------------------------------------------------------------------------
+
+    def _write_sweep_provenance(self, sweep_dir: Path) -> str:
+        """``<sweep>/.hydra/{config,hydra,overrides}.yaml`` of the launch; returns config YAML."""
+        master = self.config
+        with open_dict(master):
+            task = OmegaConf.masked_copy(master, [k for k in master if k != "hydra"])
+        text = OmegaConf.to_yaml(task, resolve=False)
+        subdir = master.hydra.output_subdir
+        if subdir is not None:
+            out = sweep_dir / str(subdir)
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "config.yaml").write_text(text)
+            OmegaConf.save(OmegaConf.masked_copy(master, ["hydra"]), out / "hydra.yaml")
+            OmegaConf.save(master.hydra.overrides.task, out / "overrides.yaml")
+        return text
+
+    def _write_job_dir(self, composer, job, num) -> str:
+        from hydra.core.utils import _save_config
+
+        config = composer.full(job, num)
+        job_dir = Path(str(config.hydra.sweep.dir), str(config.hydra.sweep.subdir))
+        if config.hydra.output_subdir is not None:
+            out = job_dir / str(config.hydra.output_subdir)
+            with open_dict(config):
+                task = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
+            _save_config(task, "config.yaml", out)
+            _save_config(OmegaConf.masked_copy(config, ["hydra"]), "hydra.yaml", out)
+            _save_config(config.hydra.overrides.task, "overrides.yaml", out)
+        return str(job_dir)
+
+    def launch(self, job_overrides, initial_job_idx: int):
+        from aofstsm.cli import split_app_config
+        from aofstsm.config import ConfigError, from_dict
+        from aofstsm.executors import make_executor
+        from aofstsm.sweep import Job, run_sweep
+
+        setup_globals()
+        assert self.config is not None and self.hydra_context is not None
+        configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
+        sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        config_text = self._write_sweep_provenance(sweep_dir)
+        log.info(
+            f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
+        )
+
+        composer = _Composer(self.hydra_context, self.config)
+        jobs, task_cfgs, hydra_cfgs, job_dirs = [], [], [], []
+        for idx, overrides in enumerate(job_overrides):
+            num = initial_job_idx + idx
+            overrides = list(overrides)
+            shown = [o for o in overrides if not o.startswith("resume=")]
+            task_cfg = hydra_cfg = None
+            try:
+                task_cfg, data, hydra_cfg = composer.compose(overrides, num)
+                resume = bool(data.get("resume", False))
+                try:
+                    config, _ = split_app_config(data)
+                    job = Job(num, shown, config=config, resume=resume)
+                except ConfigError as err:
+                    try:
+                        unvalidated = from_dict(
+                            {k: v for k, v in data.items() if k not in ("resume",)}
+                        )
+                    except ConfigError:
+                        unvalidated = None
+                    job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
+            except Exception as err:  # composition: unknown key, wrong type, bad override
+                job = Job(num, shown, error=f"{type(err).__name__}: {err}")
+            jobs.append(job)
+            task_cfgs.append(task_cfg)
+            hydra_cfgs.append(hydra_cfg)
+            job_dirs.append(
+                self._write_job_dir(composer, overrides, num) if self.job_dirs else None
+            )
+        for job in jobs:
+            if job.error is not None:
+                log.error(f"#{job.num} {' '.join(job.overrides)}: invalid: {job.error}")
+
+        ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
+        executor = make_executor(self.executor, self.threads, ray_options)
+        metadata = {
+            "aofstsm.config": config_text,
+            "aofstsm.sweep": json.dumps(
+                {
+                    "sweep_dir": str(sweep_dir),
+                    "overrides": list(self.config.hydra.overrides.task),
+                    "launcher": "batch",
+                    "executor": self.executor,
+                }
+            ),
+        }
+        report = run_sweep(
+            jobs,
+            sweep_dir,
+            executor=executor,
+            chunk_size=self.chunk_size,
+            max_chunk_bytes=self.max_chunk_bytes,
+            progress=self.progress,
+            metadata=metadata,
+        )
+        print(report.line(), file=sys.stdout, flush=True)
+
+        returns = []
+        for overrides, job, task_cfg, hydra_cfg, job_dir in zip(
+            job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, strict=True
+        ):
+            ret = JobReturn(
+                overrides=list(overrides),
+                cfg=task_cfg,
+                hydra_cfg=hydra_cfg,
+                working_dir=job_dir or str(sweep_dir),
+                task_name=str(self.config.hydra.job.name),
+            )
+            if job.error is not None:
+                ret.status = JobStatus.FAILED
+                ret.return_value = InvalidJob(
+                    f"job #{job.num} {' '.join(job.overrides)}: {job.error}"
+                )
+            else:
+                ret.status = JobStatus.COMPLETED
+                ret.return_value = report.rows.get(job.num)
+            returns.append(ret)
+        return returns
