@@ -63,8 +63,18 @@ TIMESERIES_ROW_GROUP = 1 << 17
 # --------------------------------------------------------------------------------------------
 
 
+def _canonical(v):
+    if isinstance(v, dict):
+        return {k: _canonical(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_canonical(x) for x in v]
+    if isinstance(v, int) and not isinstance(v, bool):
+        return float(v)  # T = 1 and T = 1.0 are the same run
+    return v
+
+
 def _hash(payload) -> str:
-    text = json.dumps(payload, sort_keys=True, default=str)
+    text = json.dumps(_canonical(payload), sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 

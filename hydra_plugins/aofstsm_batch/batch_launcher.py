@@ -109,6 +109,23 @@ class BatchSweeper(BasicSweeper):
         super().validate_batch_is_legal(batch)
 
 
+def _task_part(config: DictConfig) -> DictConfig:
+    """The config without its ``hydra`` node, keeping node types and the struct flag (as
+    Hydra's ``run_job`` does; ``masked_copy`` would drop the types of top-level values)."""
+    task = copy.deepcopy(config)
+    with open_dict(task):
+        del task["hydra"]
+    return task
+
+
+def _one_line(err: BaseException) -> str:
+    """An exception and its cause on one line (OmegaConf's cause names the full key)."""
+    text = f"{type(err).__name__}: {err}"
+    if err.__cause__ is not None and str(err.__cause__) not in text:
+        text += f": {err.__cause__}"
+    return " ".join(line.strip() for line in text.splitlines() if line.strip())
+
+
 class _Composer:
     """Composes jobs exactly as Hydra does, sharing the work between jobs with equal choices."""
 
@@ -148,17 +165,14 @@ class _Composer:
         base = self.bases.get(structural)
         if base is None:
             config = self.loader.load_sweep_config(self.master, list(structural))
-            with open_dict(config):
-                task = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
-            OmegaConf.set_struct(task, True)
+            task = _task_part(config)
             hydra_cfg = OmegaConf.masked_copy(config, ["hydra"])
             slow = bool(_HYDRA_INTERPOLATION.search(OmegaConf.to_yaml(task, resolve=False)))
             base = self.bases[structural] = (task, hydra_cfg, slow)
         task, hydra_cfg, slow = base
         if slow or any(_HYDRA_INTERPOLATION.search(o.input_line) for o in values):
             config = self.full(overrides, num)
-            with open_dict(config):
-                job = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
+            job = _task_part(config)
             data = OmegaConf.to_container(job, resolve=True)
             return job, data, OmegaConf.masked_copy(config, ["hydra"])
         job = copy.deepcopy(task)
@@ -264,7 +278,7 @@ class BatchLauncher(Launcher):
                         unvalidated = None
                     job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
             except Exception as err:  # composition: unknown key, wrong type, bad override
-                job = Job(num, shown, error=f"{type(err).__name__}: {err}")
+                job = Job(num, shown, error=_one_line(err))
             jobs.append(job)
             task_cfgs.append(task_cfg)
             hydra_cfgs.append(hydra_cfg)
