@@ -98,10 +98,10 @@ def _summary(roots) -> pd.DataFrame:
     if not frames:
         return pd.DataFrame(columns=["run_id", "job", "status", "message"])
     df = pd.concat(frames, ignore_index=True)
-    # Re-runs into the same directory: keep the latest row of each run, and drop refused jobs
-    # that a later run with the same overrides replaced.
+    # Re-runs into the same directory: keep the latest row of each (run, job), and drop refused
+    # jobs that a later run with the same overrides replaced.
     df = df.sort_values("finished_at", kind="stable").drop_duplicates(
-        ["_root", "run_id"], keep="last"
+        ["_root", "run_id", "job"], keep="last"
     )
     good = set(
         zip(
@@ -154,8 +154,10 @@ def load(path, kind: str = "summary", *, run=None, job=None, columns=None) -> pd
     if job is not None:
         jobs = [job] if isinstance(job, (int, np.integer)) else list(job)
         chosen = chosen[chosen["job"].isin(jobs)]
+    # One part per run: the one paired with its latest summary row (a run asked for by two
+    # jobs, or re-run into the same directory, is read once).
+    chosen = chosen.drop_duplicates(["_root", "run_id"], keep="last")
     frames = []
-    # Only the time-series part paired with each run's kept summary row is read.
     for (root, part), rows in chosen.groupby(["_root", "_part"], sort=True):
         ts_path = Path(root, dataset.TIMESERIES, Path(part).name)
         if not ts_path.exists():
