@@ -29,6 +29,7 @@ once its summary row is, so ``resume`` never trusts a half-written pair.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -127,6 +128,11 @@ def _flat_sequence(name, value, out):
         out[name] = (pa.float64(), _float(value))
 
 
+@functools.cache
+def _hints(cls) -> dict:
+    return typing.get_type_hints(cls, vars(cfg))
+
+
 def param_columns(config) -> dict[str, tuple[pa.DataType, object]]:
     """``{column: (arrow type, value)}`` for every field of a (possibly invalid) RunConfig."""
     try:
@@ -136,7 +142,7 @@ def param_columns(config) -> dict[str, tuple[pa.DataType, object]]:
     out: dict[str, tuple[pa.DataType, object]] = {}
 
     def walk(obj, prefix):
-        hints = typing.get_type_hints(type(obj), vars(cfg))
+        hints = _hints(type(obj))
         for f in fields(obj):
             value = getattr(obj, f.name)
             name = prefix + f.name

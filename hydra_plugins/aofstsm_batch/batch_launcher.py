@@ -87,6 +87,21 @@ ConfigStore.instance().store(
 )
 
 
+class _JobReturn(JobReturn):
+    """A JobReturn whose ``cfg`` may be given as a plain dict and becomes a DictConfig when read
+    (creating 1,000 DictConfigs would cost more than the runs of a short sweep)."""
+
+    @property
+    def cfg(self):
+        if isinstance(self._cfg, dict):
+            self._cfg = OmegaConf.create(self._cfg)
+        return self._cfg
+
+    @cfg.setter
+    def cfg(self, value):
+        self._cfg = value
+
+
 class InvalidJob(ValueError):
     """A job of a batch sweep refused at composition or validation (its row: status invalid)."""
 
@@ -127,24 +142,81 @@ def _one_line(err: BaseException) -> str:
 
 
 class _Composer:
-    """Composes jobs exactly as Hydra does, sharing the work between jobs with equal choices."""
+    """Composes jobs exactly as Hydra does, sharing the work between jobs.
+
+    Three paths, cheapest first:
+
+    - *values*: the job's value overrides are plain ``key=value`` changes on a base without
+      interpolations. Each distinct override is applied once, with Hydra's own code, to a copy
+      of the base (type checks, struct checks and conversions included: ``T=1`` becomes 1.0,
+      ``controller.beta=abc`` fails); a job is then its base's plain dict with those values set.
+    - *copy*: other value overrides (``+key``, ``~key``, dicts, interpolations): a copy of the
+      base with the job's overrides applied by Hydra's code.
+    - *full*: a base or an override that refers to Hydra's runtime (``${hydra:job.num}``):
+      Hydra's ``load_sweep_config`` for this job alone.
+
+    The base of a job is composed once per distinct set of structural overrides (group choices
+    and ``hydra.*``), with ``load_sweep_config``.
+    """
 
     def __init__(self, hydra_context, master: DictConfig):
         from hydra._internal.config_loader_impl import ConfigLoaderImpl
         from hydra.core.override_parser.overrides_parser import OverridesParser
+        from hydra.core.override_parser.types import OverrideType
 
         self.loader = hydra_context.config_loader
         self.master = master
         self.apply = ConfigLoaderImpl._apply_overrides_to_config
         self.parser = OverridesParser.create(config_loader=self.loader)
+        self.change = OverrideType.CHANGE
         self.bases: dict[tuple, tuple] = {}
+        self._parsed: dict[str, tuple] = {}
+        self._effects: dict[tuple, tuple] = {}
 
-    def _structural(self, o) -> bool:
-        return (
-            o.is_hydra_override()
-            or o.package is not None
-            or self.loader.repository.group_exists(o.key_or_group)
-        )
+    def _parse(self, line: str):
+        """``(override, structural?, simple?)`` of one override string, parsed once."""
+        hit = self._parsed.get(line)
+        if hit is None:
+            (o,) = self.parser.parse_overrides([line])
+            structural = (
+                o.is_hydra_override()
+                or o.package is not None
+                or self.loader.repository.group_exists(o.key_or_group)
+            )
+            simple = o.type == self.change and not isinstance(o.value(), dict) and "${" not in line
+            hit = self._parsed[line] = (o, structural, simple)
+        return hit
+
+    def _base(self, structural: tuple):
+        base = self.bases.get(structural)
+        if base is None:
+            config = self.loader.load_sweep_config(self.master, list(structural))
+            task = _task_part(config)
+            hydra_cfg = OmegaConf.masked_copy(config, ["hydra"])
+            text = OmegaConf.to_yaml(task, resolve=False)
+            slow = bool(_HYDRA_INTERPOLATION.search(text))
+            plain = None if "${" in text else OmegaConf.to_container(task, resolve=False)
+            base = self.bases[structural] = (task, hydra_cfg, slow, plain)
+        return base
+
+    def _effect(self, structural: tuple, task: DictConfig, o):
+        """The value one simple override leaves at its key (or the error it raises)."""
+        key = (structural, o.input_line)
+        hit = self._effects.get(key)
+        if hit is None:
+            try:
+                job = copy.deepcopy(task)
+                self.apply([o], job)
+                node = OmegaConf.select(job, o.key_or_group)
+                if OmegaConf.is_config(node):
+                    node = OmegaConf.to_container(node, resolve=False)
+                hit = (node, None)
+            except Exception as err:
+                hit = (None, err)
+            self._effects[key] = hit
+        if hit[1] is not None:
+            raise hit[1]
+        return copy.deepcopy(hit[0])
 
     def full(self, overrides, num):
         """The job's full config through Hydra (sets the job number like the basic launcher)."""
@@ -158,26 +230,37 @@ class _Composer:
         return config
 
     def compose(self, overrides, num):
-        """``(task config, resolved plain dict, hydra config)`` of one job."""
-        parsed = self.parser.parse_overrides(list(overrides))
-        structural = tuple(o.input_line for o in parsed if self._structural(o))
-        values = [o for o in parsed if not self._structural(o)]
-        base = self.bases.get(structural)
-        if base is None:
-            config = self.loader.load_sweep_config(self.master, list(structural))
-            task = _task_part(config)
-            hydra_cfg = OmegaConf.masked_copy(config, ["hydra"])
-            slow = bool(_HYDRA_INTERPOLATION.search(OmegaConf.to_yaml(task, resolve=False)))
-            base = self.bases[structural] = (task, hydra_cfg, slow)
-        task, hydra_cfg, slow = base
-        if slow or any(_HYDRA_INTERPOLATION.search(o.input_line) for o in values):
+        """``(task config or None, resolved plain dict, hydra config)`` of one job.
+
+        The task config (a DictConfig) is None on the *values* path; the launcher makes it
+        from the plain dict when it is needed.
+        """
+        parsed = [self._parse(line) for line in overrides]
+        structural = tuple(o.input_line for o, is_structural, _ in parsed if is_structural)
+        values = [(o, simple) for o, is_structural, simple in parsed if not is_structural]
+        task, hydra_cfg, slow, plain = self._base(structural)
+        if slow or any(_HYDRA_INTERPOLATION.search(o.input_line) for o, _ in values):
             config = self.full(overrides, num)
             job = _task_part(config)
             data = OmegaConf.to_container(job, resolve=True)
             return job, data, OmegaConf.masked_copy(config, ["hydra"])
+        keys = [o.key_or_group for o, _ in values]
+        nested = any(a != b and b.startswith(a + ".") for a in keys for b in keys)
+        if plain is not None and not nested and all(simple for _, simple in values):
+            data = copy.deepcopy(plain)
+            for o, _ in values:
+                _set(data, o.key_or_group, self._effect(structural, task, o))
+            return None, data, hydra_cfg
         job = copy.deepcopy(task)
-        self.apply(values, job)
+        self.apply([o for o, _ in values], job)
         return job, OmegaConf.to_container(job, resolve=True), hydra_cfg
+
+
+def _set(data: dict, dotted: str, value) -> None:
+    *heads, last = dotted.split(".")
+    for head in heads:
+        data = data[head]
+    data[last] = value
 
 
 class BatchLauncher(Launcher):
@@ -279,6 +362,8 @@ class BatchLauncher(Launcher):
                     job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
             except Exception as err:  # composition: unknown key, wrong type, bad override
                 job = Job(num, shown, error=_one_line(err))
+            if task_cfg is None and job.error is None:
+                task_cfg = data  # made a DictConfig only if someone reads JobReturn.cfg
             jobs.append(job)
             task_cfgs.append(task_cfg)
             hydra_cfgs.append(hydra_cfg)
@@ -317,7 +402,7 @@ class BatchLauncher(Launcher):
         for overrides, job, task_cfg, hydra_cfg, job_dir in zip(
             job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, strict=True
         ):
-            ret = JobReturn(
+            ret = _JobReturn(
                 overrides=list(overrides),
                 cfg=task_cfg,
                 hydra_cfg=hydra_cfg,
