@@ -194,6 +194,19 @@ def test_sweep_grammar_glob_range_and_yaml_params(tmp_path):
         ("ofstsm", 0.2),
         ("ofstsm", 0.45),
     ]
+    # Overrides off the fast path: force-add (``++``) and an interpolation of Hydra's runtime.
+    multirun(
+        tmp_path / "i",
+        "controller.beta=0.1,0.5",
+        "seed=${hydra:job.num}",
+        "++metrics.transient=0.1",
+        "T=0.2",
+        "output=summary",
+        "hydra.launcher.job_dirs=true",
+    )
+    df = load(tmp_path / "i")
+    assert list(df["seed"]) == [0, 1] and (df["metrics.transient"] == 0.1).all()
+    assert "controller.beta=0.5" in (tmp_path / "i" / "1" / ".hydra" / "overrides.yaml").read_text()
     multirun(tmp_path / "y", "experiment=paper_beta", "T=0.2")
     df = load(tmp_path / "y")
     assert sorted(df["controller.beta"]) == [0.1, 0.5, 0.99]

@@ -1,0 +1,1 @@
+"""aofstsm's Hydra plugins: the batch launcher and sweeper (``batch_launcher.py``)."""

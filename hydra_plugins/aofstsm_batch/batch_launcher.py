@@ -150,10 +150,10 @@ class _Composer:
       interpolations. Each distinct override is applied once, with Hydra's own code, to a copy
       of the base (type checks, struct checks and conversions included: ``T=1`` becomes 1.0,
       ``controller.beta=abc`` fails); a job is then its base's plain dict with those values set.
-    - *copy*: other value overrides (``+key``, ``~key``, dicts, interpolations): a copy of the
-      base with the job's overrides applied by Hydra's code.
-    - *full*: a base or an override that refers to Hydra's runtime (``${hydra:job.num}``):
-      Hydra's ``load_sweep_config`` for this job alone.
+    - *copy*: other value overrides (``+key``, ``++key``, ``~key``, dicts): a copy of the base
+      with the job's overrides applied by Hydra's code.
+    - *full*: an override whose value is an interpolation (``seed=${hydra:job.num}``), or a base
+      that refers to Hydra's runtime: Hydra's ``load_sweep_config`` for this job alone.
 
     The base of a job is composed once per distinct set of structural overrides (group choices
     and ``hydra.*``), with ``load_sweep_config``.
@@ -174,7 +174,7 @@ class _Composer:
         self._effects: dict[tuple, tuple] = {}
 
     def _parse(self, line: str):
-        """``(override, structural?, simple?)`` of one override string, parsed once."""
+        """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
         hit = self._parsed.get(line)
         if hit is None:
             (o,) = self.parser.parse_overrides([line])
@@ -183,8 +183,9 @@ class _Composer:
                 or o.package is not None
                 or self.loader.repository.group_exists(o.key_or_group)
             )
-            simple = o.type == self.change and not isinstance(o.value(), dict) and "${" not in line
-            hit = self._parsed[line] = (o, structural, simple)
+            interpolated = _has_interpolation(o.value())
+            simple = o.type == self.change and not isinstance(o.value(), dict)
+            hit = self._parsed[line] = (o, structural, simple, interpolated)
         return hit
 
     def _base(self, structural: tuple):
@@ -236,10 +237,10 @@ class _Composer:
         from the plain dict when it is needed.
         """
         parsed = [self._parse(line) for line in overrides]
-        structural = tuple(o.input_line for o, is_structural, _ in parsed if is_structural)
-        values = [(o, simple) for o, is_structural, simple in parsed if not is_structural]
+        structural = tuple(p[0].input_line for p in parsed if p[1])
+        values = [(p[0], p[2]) for p in parsed if not p[1]]
         task, hydra_cfg, slow, plain = self._base(structural)
-        if slow or any(_HYDRA_INTERPOLATION.search(o.input_line) for o, _ in values):
+        if slow or any(p[3] for p in parsed):
             config = self.full(overrides, num)
             job = _task_part(config)
             data = OmegaConf.to_container(job, resolve=True)
@@ -254,6 +255,16 @@ class _Composer:
         job = copy.deepcopy(task)
         self.apply([o for o, _ in values], job)
         return job, OmegaConf.to_container(job, resolve=True), hydra_cfg
+
+
+def _has_interpolation(value) -> bool:
+    if isinstance(value, str):
+        return "${" in value
+    if isinstance(value, dict):
+        return any(_has_interpolation(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return any(_has_interpolation(v) for v in value)
+    return False
 
 
 def _set(data: dict, dotted: str, value) -> None:
@@ -339,6 +350,9 @@ class BatchLauncher(Launcher):
             f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
         )
 
+        from hydra.core.hydra_config import HydraConfig
+
+        hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = _Composer(self.hydra_context, self.config)
         jobs, task_cfgs, hydra_cfgs, job_dirs = [], [], [], []
         for idx, overrides in enumerate(job_overrides):
@@ -370,6 +384,7 @@ class BatchLauncher(Launcher):
             job_dirs.append(
                 self._write_job_dir(composer, overrides, num) if self.job_dirs else None
             )
+        HydraConfig.instance().cfg = hydra_before
         for job in jobs:
             if job.error is not None:
                 log.error(f"#{job.num} {' '.join(job.overrides)}: invalid: {job.error}")
