@@ -109,7 +109,8 @@ def _job_context():
     multirun = hc.mode == RunMode.MULTIRUN
     root = hc.sweep.dir if multirun else hc.runtime.output_dir
     job = int(hc.job.num) if multirun and hc.job.get("num") is not None else 0
-    overrides = [o for o in hc.overrides.task if not o.startswith("resume=")]
+    task = OmegaConf.to_container(hc.overrides.task, resolve=False)  # seed=${...} stays text
+    overrides = [o for o in task if not o.startswith("resume=")]
     return multirun, Path(str(root)).absolute(), job, overrides
 
 

@@ -396,7 +396,10 @@ class BatchLauncher(Launcher):
             "aofstsm.sweep": json.dumps(
                 {
                     "sweep_dir": str(sweep_dir),
-                    "overrides": list(self.config.hydra.overrides.task),
+                    # unresolved: an override such as seed=${hydra:job.num} is text here
+                    "overrides": OmegaConf.to_container(
+                        self.config.hydra.overrides.task, resolve=False
+                    ),
                     "launcher": "batch",
                     "executor": self.executor,
                 }
