@@ -382,7 +382,9 @@ class BatchLauncher(Launcher):
             task_cfgs.append(task_cfg)
             hydra_cfgs.append(hydra_cfg)
             job_dirs.append(
-                self._write_job_dir(composer, overrides, num) if self.job_dirs else None
+                self._write_job_dir(composer, overrides, num)
+                if self.job_dirs and job.error is None
+                else None
             )
         HydraConfig.instance().cfg = hydra_before
         for job in jobs:
