@@ -244,3 +244,17 @@ def test_ray_executor_gives_the_same_rows_as_local(grid, tmp_path):
     local_rows = load(sweep_dir)[cols]
     pd.testing.assert_frame_equal(ray_rows, local_rows)
     pd.testing.assert_frame_equal(load(tmp_path, "timeseries"), load(sweep_dir, "timeseries"))
+
+
+def test_basic_launcher_reports_an_invalid_job_and_runs_the_others(tmp_path):
+    proc = multirun(
+        tmp_path,
+        "hydra/launcher=basic",
+        "controller.beta=0.5,1.5",
+        "T=0.2",
+        "output=summary",
+        check=False,
+    )
+    assert proc.returncode != 0 and "controller.beta" in proc.stderr
+    df = load(tmp_path)
+    assert list(df["status"]) == ["ok", "invalid"] and "controller.beta" in df.loc[1, "message"]

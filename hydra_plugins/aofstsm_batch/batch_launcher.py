@@ -110,9 +110,11 @@ class BatchSweeper(BasicSweeper):
     """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher."""
 
     def sweep(self, arguments):
+        from aofstsm.config import ConfigError
+
         try:
             return super().sweep(arguments)
-        except InvalidJob as err:
+        except (InvalidJob, ConfigError) as err:  # ConfigError: a job under the basic launcher
             # The launcher has run and written every valid job and logged each invalid one;
             # end with a short message and a non-zero status instead of a Hydra traceback.
             print(f"aofstsm: invalid jobs in the sweep; first: {err}", file=sys.stderr)
