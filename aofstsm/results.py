@@ -65,6 +65,8 @@ def to_frame(results: Sequence[Result], kind: str = "summary") -> pd.DataFrame:
 def _roots(path) -> list[Path]:
     """Result roots at or below ``path``: directories holding a ``summary/`` folder."""
     path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no results at {str(path)!r}")
     if path.is_file():
         raise ValueError(f"path = {str(path)!r} is not allowed: a run or sweep directory")
     if path.name in (dataset.SUMMARY, dataset.TIMESERIES):

@@ -116,6 +116,8 @@ def test_summary_columns_are_typed(tmp_path):
     assert load(tmp_path).loc[0, "seed"] == 7
 
 
-def test_load_refuses_bad_kind(tmp_path):
+def test_load_refuses_bad_kind_and_missing_paths(tmp_path):
     with pytest.raises(ValueError, match="kind"):
         load(tmp_path, "metrics")
+    with pytest.raises(FileNotFoundError):
+        load(tmp_path / "nothing")
