@@ -5,6 +5,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from aofstsm.results import load
 from aofstsm.study import expand_study, run_study
 from aofstsm.study import figures as fig_module
 from aofstsm.study.report import claim1, claim3
@@ -62,8 +63,13 @@ def paper_run(tmp_path_factory, compiled):
 def test_paper_study_writes_every_file(paper_run):
     out, outcome, _ = paper_run
     for name in ("fig2_beta", "figs3_5_clean", "figs6_8_noise"):
-        for kind in ("summary", "timeseries", "table"):
-            assert (out / name / f"{kind}.parquet").stat().st_size > 0
+        assert (out / name / "table.parquet").stat().st_size > 0
+        # The runs are a results dataset like a sweep's: aofstsm.results.load reads them.
+        summary = load(out / name)
+        assert len(summary) == len(expand_study(name, SHORT))
+        assert set(summary["status"]) <= {"ok", "diverged"}
+        series = load(out / name, "timeseries")
+        assert series["run_id"].nunique() == len(summary)
         assert list((out / name).glob("*.png")) and list((out / name).glob("*.pdf"))
     assert (out / "robustness" / "robustness_robustness.png").exists()
     assert (out / "REPORT.md").exists() and (out / "table.md").exists()

@@ -11,12 +11,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from aofstsm import __version__
+from aofstsm import __version__, dataset
 from aofstsm.engine import simulate_batch
 from aofstsm.metrics import METRIC_NAMES
-from aofstsm.results import to_frame
 from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
 
@@ -42,17 +40,11 @@ class StudyOutcome:
 
 
 def write_parquet(frame: pd.DataFrame, path: Path, metadata: dict | None = None) -> Path:
-    """Write ``frame`` to ``path`` through a temporary name and a rename (no half files)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write a table atomically (:func:`aofstsm.dataset.write_part`) with provenance metadata."""
     table = pa.Table.from_pandas(frame, preserve_index=False)
-    meta = dict(table.schema.metadata or {})
-    for key, value in (metadata or {}).items():
-        meta[f"aofstsm.{key}".encode()] = json.dumps(value, default=str).encode()
-    table = table.replace_schema_metadata(meta)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
+    extra = {f"aofstsm.{k}": json.dumps(v, default=str) for k, v in (metadata or {}).items()}
+    meta = {**(table.schema.metadata or {}), **dataset.provenance(extra)}
+    return dataset.write_part(table.replace_schema_metadata(meta), path.parent, path.name)
 
 
 def write_text(text: str, path: Path) -> Path:
@@ -114,8 +106,8 @@ def run_study(
     name: str, overrides=(), output_dir: str | Path = "results", threads=None, log=print
 ) -> StudyOutcome:
     """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
-    ``output_dir``: ``summary.parquet``, ``timeseries.parquet`` (when figures need it),
-    ``table.parquet``, ``table.md`` and figures as PNG + PDF.
+    ``output_dir``: the runs as a Parquet dataset (``summary/``, and ``timeseries/`` when figures
+    need it; :mod:`aofstsm.dataset`), ``table.parquet``, ``table.md`` and figures as PNG + PDF.
 
     ``overrides`` (Hydra grammar, e.g. ``["T=2"]``) apply to every run.
     """
@@ -155,12 +147,30 @@ def run_study(
     n_div = sum(r.diverged for r in batch)
     log(f"{name}: {len(runs)} runs in {wall:.2f} s ({n_div} diverged) -> {output_dir}")
     meta = {"study": name, "overrides": list(overrides), "version": __version__}
-    summary = to_frame(list(batch), "summary")
-    summary.insert(1, "label", [r.label for r in runs])
-    files = [write_parquet(summary, output_dir / "summary.parquet", meta)]
-    if needs_series:
-        series = to_frame(list(batch), "timeseries")
-        files.append(write_parquet(series, output_dir / "timeseries.parquet", meta))
+    # Runs go into the same Parquet dataset layout as a sweep (summary/, timeseries/), so
+    # aofstsm.results.load(output_dir) reads a study's runs like any sweep's.
+    writer = dataset.DatasetWriter(
+        output_dir, {f"aofstsm.{k}": json.dumps(v, default=str) for k, v in meta.items()}
+    )
+    for job, (run, res) in enumerate(zip(runs, batch, strict=True)):
+        writer.add(
+            dataset.Record(
+                job,
+                dataset.run_id(run.config),
+                list(run.overrides),
+                run.config,
+                res,
+                finished_at=time.time(),
+            )
+        )
+    writer.close()
+    files = list(writer.parts)
+    # A study is rerun whole: the parts of an earlier run of it are stale, so they go (after
+    # the new ones are in place, so a killed rerun still leaves a complete dataset).
+    for kind in (dataset.SUMMARY, dataset.TIMESERIES):
+        for part in dataset.part_files(output_dir, kind):
+            if part not in files:
+                part.unlink()
     table = metrics_table(name, runs, batch)
     files.append(write_parquet(table, output_dir / "table.parquet", meta))
     files.append(write_text(markdown_table(table, MD_COLUMNS), output_dir / "table.md"))

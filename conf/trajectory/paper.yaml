@@ -1,2 +1,2 @@
-# The paper's q_d (Sect. 5.1, SPEC §1); 2 joints only.
+# q_d of the paper's Sect. 5.1 (SPEC §1), closed-form derivatives; 2 joints only.
 kind: paper
