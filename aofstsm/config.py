@@ -103,6 +103,10 @@ class MemoryConfig:
     window_length: int = 1000
     #: "riemann_liouville" (SPEC default) or "caputo" (subtract x(0) first).
     definition: str = "riemann_liouville"
+    #: Exact GL weights K for kind "soe" (SPEC §5).
+    soe_exact: int = 64
+    #: Decaying exponentials M fitted to the weight tail j >= K for kind "soe" (SPEC §5).
+    soe_terms: int = 20
 
 
 @dataclass(frozen=True)
@@ -390,6 +394,24 @@ def validate(config: RunConfig) -> RunConfig:
     _choice("memory.kind", m.kind, MEMORY_KINDS)
     _number("memory.window_length", m.window_length, low=1, low_open=False, integer=True)
     _choice("memory.definition", m.definition, ("riemann_liouville", "caputo"))
+    _number(
+        "memory.soe_exact",
+        m.soe_exact,
+        low=1,
+        low_open=False,
+        high=4096,
+        high_open=False,
+        integer=True,
+    )
+    _number(
+        "memory.soe_terms",
+        m.soe_terms,
+        low=1,
+        low_open=False,
+        high=64,
+        high_open=False,
+        integer=True,
+    )
 
     dt = _number("dt", config.dt, low=0.0)
     T = _number("T", config.T, low=0.0)

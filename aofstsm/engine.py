@@ -21,6 +21,7 @@ from aofstsm import metrics as met
 from aofstsm.controllers import CONTROLLER_KINDS
 from aofstsm.controllers.super_twisting import N_JOINT_GAINS
 from aofstsm.fractional import MEMORY_KINDS
+from aofstsm.fractional.soe import soe_fit
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.loop import run_batch
 from aofstsm.noise import noise_sigma
@@ -67,6 +68,7 @@ def structure_key(c: cfg.RunConfig) -> tuple:
         c.observer.discretization,
         c.memory.kind,
         c.memory.definition,
+        c.memory.soe_terms if c.memory.kind == "soe" else 0,
         float(c.dt),
         c.n_steps,
         bool(c.output.timeseries),
@@ -107,6 +109,7 @@ class KernelArgs:
     joint_gains: np.ndarray
     observer_params: np.ndarray
     initial_state: np.ndarray
+    memory_coeffs: np.ndarray
     n_records: int
 
     def allocate_outputs(self):
@@ -130,6 +133,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     joint_gains = np.empty((B, n, N_JOINT_GAINS))
     observer_params = np.empty((B, n, len(L.OBSERVER_PARAM_NAMES)))
     initial_state = np.empty((B, n, 2))
+    memory_coeffs = np.zeros((B, 2 * first.memory.soe_terms if first.memory.kind == "soe" else 0))
     for r, c in enumerate(configs):
         plant_params[r] = plant_row(c.plant)
         ct = c.controller
@@ -146,6 +150,12 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         run_ints[r, L.I_WINDOW] = c.memory.window_length
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed
+        run_ints[r, L.I_SOE_EXACT] = c.memory.soe_exact
+        if c.memory.kind == "soe":
+            # Cached: a batch fits once per distinct (α, N, K, M).
+            memory_coeffs[r] = soe_fit(
+                float(ct.beta) - 1.0, c.n_steps, int(c.memory.soe_exact), int(c.memory.soe_terms)
+            )
         for g, name in enumerate(("k1_bar", "k2_bar", "k1", "k2", "N")):
             joint_gains[r, :, g] = cfg._per_joint(f"controller.{name}", getattr(ct, name), n)
         joint_gains[r, :, 5:8] = cfg.sigma_rows("controller.sigma_hat0", ct.sigma_hat0, n)
@@ -163,6 +173,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         joint_gains,
         observer_params,
         initial_state,
+        memory_coeffs,
         _n_records(first),
     )
 
@@ -180,6 +191,7 @@ def call_kernel(args: KernelArgs):
         args.joint_gains,
         args.observer_params,
         args.initial_state,
+        args.memory_coeffs,
         *outputs,
     )
     return outputs

@@ -51,8 +51,8 @@ def test_full_memory_identity(beta):
 
 def _run_memory(kind, x, beta, h, window):
     n_steps, n = x.shape
-    hist = np.zeros((n, buffer_length(kind, n_steps, window)))
-    nw = weights_length(kind, n_steps, window)
+    hist = np.zeros((n, buffer_length(kind, n_steps, window, 64, 0)))
+    nw = weights_length(kind, n_steps, window, 64)
     w_int = gl_weights(beta - 1.0, nw)
     w_der = gl_weights(beta, nw)
     prev = np.zeros(n)
@@ -66,6 +66,7 @@ def _run_memory(kind, x, beta, h, window):
             hist,
             w_int,
             w_der,
+            np.zeros(0),
             h ** (1 - beta),
             h**-beta,
             h,

@@ -7,5 +7,14 @@ from aofstsm.fractional.gl import (
     memory_step,
     window_truncation_error,
 )
+from aofstsm.fractional.soe import soe_fit, soe_weight_error
 
-__all__ = ["MEMORY_KINDS", "gl_operator", "gl_weights", "memory_step", "window_truncation_error"]
+__all__ = [
+    "MEMORY_KINDS",
+    "gl_operator",
+    "gl_weights",
+    "memory_step",
+    "soe_fit",
+    "soe_weight_error",
+    "window_truncation_error",
+]

@@ -16,6 +16,19 @@ controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KI
   relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (SPEC §5, checked in the tests with
   :func:`window_truncation_error`). D^β is summed with its own weights, since the identity does
   not hold for a truncated sum.
+- ``soe`` (K exact weights plus M exponentials fitted to the tail j ≥ K, SPEC §5; the fit is in
+  :mod:`aofstsm.fractional.soe`): a doubled ring buffer of the last K samples for the exact part
+  and one state per exponential and joint, ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}``, so a step costs
+  O(K + M) at any horizon. The approximated sum is again one convolution with fixed weights, so
+  the identity ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes
+  from the same history at no extra cost. NOTE: fit error. ≤ ~1e-6 relative on the tail weights
+  for K = 64, M = 20, N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`); the tests bound
+  the operator against full memory on the controller's own signal.
+
+The family contract, written down once, is :func:`memory_step`'s signature; the per-kind sizes
+come from :func:`buffer_length` and :func:`weights_length`, and the per-run coefficient row
+``coef`` (``soe``: the fit, ``[r_0 … r_{M−1}, b_0 … b_{M−1}]``; other kinds: empty) is built by
+the engine.
 """
 
 from __future__ import annotations
@@ -24,8 +37,8 @@ import numpy as np
 
 from aofstsm._jit import njit
 
-MEMORY_KINDS = {"full": 0, "window": 1}
-FULL, WINDOW = 0, 1
+MEMORY_KINDS = {"full": 0, "window": 1, "soe": 2}
+FULL, WINDOW, SOE = 0, 1, 2
 
 
 @njit
@@ -50,31 +63,38 @@ def _dot(w, buf, start, m):
 
 
 @njit
-def buffer_length(kind, n_steps, window_length):
-    """Length of one joint's history buffer for a memory kind."""
+def buffer_length(kind, n_steps, window_length, n_exact, n_terms):
+    """Length of one joint's history buffer for a memory kind.
+
+    ``full``: n_steps; ``window``: 2 L (doubled ring); ``soe``: 2 K (doubled ring) + M states.
+    """
     if kind == FULL:
         return n_steps
+    if kind == SOE:
+        return 2 * n_exact + n_terms
     return 2 * window_length
 
 
 @njit
-def weights_length(kind, n_steps, window_length):
-    """How many GL weights a memory kind needs."""
+def weights_length(kind, n_steps, window_length, n_exact):
+    """How many exact GL weights a memory kind needs (``w_int``; ``w_der`` for ``window``)."""
     if kind == FULL:
         return n_steps
+    if kind == SOE:
+        return n_exact
     return window_length
 
 
 @njit
 def memory_step(
-    kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, out_int, out_der
+    kind, k, x, hist, w_int, w_der, coef, scale_int, scale_der, h, prev_int, out_int, out_der
 ):
     """Push sample ``x_k`` (one value per joint) and return both controller terms.
 
     Parameters
     ----------
     kind : int
-        ``FULL`` or ``WINDOW``.
+        ``FULL``, ``WINDOW`` or ``SOE``.
     k : int
         Step index of the sample (0-based); ``x`` is ``x_k``.
     x : (n,) float64
@@ -82,7 +102,11 @@ def memory_step(
     hist : (n, buffer_length) float64
         History, zero before the first call.
     w_int, w_der : float64 arrays
-        GL weights of order β−1 and β (``w_der`` unused for ``FULL``).
+        GL weights of order β−1 and β, :func:`weights_length` long (``w_der`` is used only
+        by ``WINDOW``).
+    coef : (2 M,) float64
+        ``SOE``: decay factors ``r_m`` then amplitudes ``b_m`` of the fitted tail
+        (:func:`aofstsm.fractional.soe.soe_fit` for α = β − 1); ignored by the other kinds.
     scale_int, scale_der : float
         ``h^{-(β-1)}`` and ``h^{-β}``.
     h : float
@@ -101,6 +125,27 @@ def memory_step(
             value = scale_int * _dot(w_int, hist[i], pos, k)
             out_int[i] = value
             # Exact for full memory: w^(β) is w^(β−1) convolved with (1, −1).
+            out_der[i] = (value - prev_int[i]) / h
+            prev_int[i] = value
+    elif kind == SOE:
+        n_exact = w_int.shape[0]
+        n_terms = coef.shape[0] // 2
+        pos = (n_exact - 1 - k) % n_exact
+        m = k if k < n_exact - 1 else n_exact - 1
+        states = 2 * n_exact
+        for i in range(n):
+            # The slot x_k overwrites holds x_{k−K} (zero while k < K): it enters the tail now.
+            leaving = hist[i, pos]
+            tail = 0.0
+            for j in range(n_terms):
+                u = coef[j] * hist[i, states + j] + leaving
+                hist[i, states + j] = u
+                tail += coef[n_terms + j] * u
+            hist[i, pos] = x[i]
+            hist[i, pos + n_exact] = x[i]
+            value = scale_int * (_dot(w_int, hist[i], pos, m) + tail)
+            out_int[i] = value
+            # Exact for the approximated sum too: it is a convolution with fixed weights.
             out_der[i] = (value - prev_int[i]) / h
             prev_int[i] = value
     else:

@@ -26,8 +26,12 @@ RUN_PARAM_NAMES = (
 ) = range(len(RUN_PARAM_NAMES))
 
 #: Per-run integer parameters, ``run_ints[r, :]``.
-RUN_INT_NAMES = ("window_length", "noise_hold", "seed")
-I_WINDOW, I_NOISE_HOLD, I_SEED = range(len(RUN_INT_NAMES))
+RUN_INT_NAMES = ("window_length", "noise_hold", "seed", "soe_exact")
+I_WINDOW, I_NOISE_HOLD, I_SEED, I_SOE_EXACT = range(len(RUN_INT_NAMES))
+
+#: Per-run memory coefficients, ``memory_coeffs[r, :]``: for memory kind "soe" the tail fit
+#: ``[r_0 … r_{M−1}, b_0 … b_{M−1}]`` (:func:`aofstsm.fractional.soe.soe_fit`, M = soe_terms,
+#: shared by the kernel call); width 0 for the other kinds.
 
 #: Per-joint differentiator parameters, ``observer_params[r, i, :]``.
 OBSERVER_PARAM_NAMES = ("L", "lambda0", "lambda1", "lambda2")

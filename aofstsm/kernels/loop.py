@@ -26,7 +26,7 @@ import numpy as np
 from aofstsm import metrics
 from aofstsm._jit import njit, njit_parallel
 from aofstsm.controllers.super_twisting import controller_step, sig
-from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
+from aofstsm.fractional.gl import WINDOW, buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import rk4_step
 from aofstsm.noise import seed_state, standard_normal
@@ -46,6 +46,7 @@ def simulate_run(
     joint_gains,
     observer_params,
     initial_state,
+    memory_coeffs,
     out_metrics,
     out_status,
     out_t_stop,
@@ -55,8 +56,10 @@ def simulate_run(
 
     Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
     (B, len(RUN_INT_NAMES)), ``joint_gains`` (B, n, N_JOINT_GAINS), ``observer_params``
-    (B, n, 4), ``initial_state`` (B, n, 2); outputs ``out_metrics`` (B, n, N_METRICS),
-    ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended), ``out_timeseries``
+    (B, n, 4), ``initial_state`` (B, n, 2), ``memory_coeffs`` (B, C) (the memory kind's per-run
+    coefficients, see ``layout``; C = 2 M for "soe", 0 otherwise); outputs ``out_metrics``
+    (B, n, N_METRICS), ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended),
+    ``out_timeseries``
     (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off.
     """
     n = initial_state.shape[1]
@@ -81,6 +84,8 @@ def simulate_run(
     tol = run_params[r, L.R_CONVERGENCE_TOL]
     bound = run_params[r, L.R_DIVERGENCE_BOUND]
     window_length = run_ints[r, L.I_WINDOW]
+    n_exact = run_ints[r, L.I_SOE_EXACT]
+    coef = memory_coeffs[r]
     noise_hold = run_ints[r, L.I_NOISE_HOLD]
 
     # Per-run buffers, allocated once (never per step).
@@ -122,10 +127,12 @@ def simulate_run(
         red_c[i, 0] = c0
         red_c[i, 1] = c1
         red_c[i, 2] = c2
-    hist = np.zeros((n, buffer_length(memory_kind, n_steps, window_length)))
-    n_weights = weights_length(memory_kind, n_steps, window_length)
+    n_terms = coef.shape[0] // 2
+    hist = np.zeros((n, buffer_length(memory_kind, n_steps, window_length, n_exact, n_terms)))
+    n_weights = weights_length(memory_kind, n_steps, window_length, n_exact)
     w_int = gl_weights(beta - 1.0, n_weights)
-    w_der = gl_weights(beta, n_weights if memory_kind != 0 else 0)
+    # Only the window needs D^β's own weights; full and SOE memory use the identity.
+    w_der = gl_weights(beta, n_weights if memory_kind == WINDOW else 0)
     scale_int = h ** (1.0 - beta)
     scale_der = h ** (-beta)
     kq = np.empty((4, n))
@@ -175,7 +182,19 @@ def simulate_run(
                 x[i] -= x_first[i]
         # 4. D^{β−1} x_k and D^β x_k.
         memory_step(
-            memory_kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, d_int, d_der
+            memory_kind,
+            k,
+            x,
+            hist,
+            w_int,
+            w_der,
+            coef,
+            scale_int,
+            scale_der,
+            h,
+            prev_int,
+            d_int,
+            d_der,
         )
         # 5. Controller.
         finite = True
@@ -258,6 +277,7 @@ def run_batch(
     joint_gains,
     observer_params,
     initial_state,
+    memory_coeffs,
     out_metrics,
     out_status,
     out_t_stop,
@@ -276,6 +296,7 @@ def run_batch(
             joint_gains,
             observer_params,
             initial_state,
+            memory_coeffs,
             out_metrics,
             out_status,
             out_t_stop,

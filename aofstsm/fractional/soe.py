@@ -1,0 +1,112 @@
+"""Sum-of-exponentials (SOE) fit of the Grünwald–Letnikov weight tail (SPEC §5).
+
+The memory kind ``soe`` keeps the first K GL weights exact and replaces the tail by M decaying
+exponentials in the lag d = j − K:
+
+    w_j^{(α)} ≈ Σ_{m<M} b_m r_m^{j−K},   K ≤ j < N,   r_m = exp(−s_m) ∈ (0, 1),
+
+so that the tail sum ``Σ_{j=K}^{k} w_j x_{k−j} ≈ Σ_m b_m U_{m,k}`` with one state per exponential,
+``U_{m,k} = r_m U_{m,k−1} + x_{k−K}`` (the sample leaving the exact window); see
+:func:`aofstsm.fractional.gl.memory_step`.
+
+The fit (done here, in NumPy, once per distinct (α, N, K, M) and cached): a fixed geometric grid
+of decay rates ``s_m`` from ``SOE_RATE_LOW / (N − K)`` (slower than the horizon: the nearly
+constant part of the tail) to ``SOE_RATE_HIGH / K`` (as fast as the weights change just past the
+exact window), and the amplitudes ``b_m`` from a linear least-squares fit of the *relative* error
+``(ŵ_j − w_j) / w_j`` on every lag up to 256 plus 3000 log-spaced lags up to N − K − 1. The
+weights of order α ∈ (−1, 0) are completely monotone in j (they are a Laplace transform,
+``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why a handful of
+exponentials on a geometric grid represents them to ~1e-7 over several decades of lag.
+
+NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
+cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, N ≤ 1e5 is ~5e3, i.e. ~1e-12 of
+roundoff in the tail sum. :func:`soe_weight_error` reports the fit's largest relative weight
+error on every lag, and the tests check the operator against full memory.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+#: Slowest decay rate, in units of 1 / (N − K).
+SOE_RATE_LOW = 0.2
+#: Fastest decay rate, in units of 1 / K.
+SOE_RATE_HIGH = 8.0
+#: Lags fitted one by one before the log-spaced sample starts.
+_DENSE_LAGS = 256
+_LOG_LAGS = 3000
+
+
+def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
+    """GL weights by the same recursion as :func:`aofstsm.fractional.gl.gl_weights` (SPEC §5).
+
+    ``np.cumprod`` multiplies in order, so the values are bit-identical to the jitted recursion.
+    """
+    j = np.arange(1, n_weights, dtype=np.float64)
+    factors = np.concatenate([[1.0], 1.0 - (alpha + 1.0) / j])
+    return np.cumprod(factors[:n_weights])
+
+
+@lru_cache(maxsize=256)
+def soe_fit(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> np.ndarray:
+    """SOE coefficients ``[r_0 … r_{M−1}, b_0 … b_{M−1}]`` for the tail j ≥ K of ``w^{(α)}``.
+
+    Parameters
+    ----------
+    alpha : float
+        GL order, −1 < α < 0 for the controller's D^{β−1} (α = β − 1).
+    n_steps : int
+        Horizon N (weights j < N are ever used).
+    n_exact : int
+        K, the number of exact weights kept in the ring buffer.
+    n_terms : int
+        M, the number of exponentials.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2 M,), read-only
+        Decay factors ``r_m`` then amplitudes ``b_m``. All zero when N ≤ K (no tail is used).
+        Cached on the arguments (``soe_fit.cache_info()``): a batch fits once per distinct
+        (α, N, K, M).
+    """
+    coeffs = np.zeros(2 * n_terms)
+    d_max = n_steps - 1 - n_exact
+    if d_max >= 0 and n_terms > 0:
+        w = gl_weights_np(alpha, n_steps)
+        lags = np.unique(
+            np.concatenate(
+                [
+                    np.arange(min(d_max + 1, _DENSE_LAGS)),
+                    np.round(np.geomspace(1, max(d_max, 1), _LOG_LAGS)),
+                ]
+            )
+        ).astype(np.int64)
+        lags = lags[lags <= d_max]
+        target = w[n_exact + lags]
+        rates = np.geomspace(SOE_RATE_LOW / (d_max + 1), SOE_RATE_HIGH / n_exact, n_terms)
+        design = np.exp(-np.outer(lags, rates)) / target[:, None]
+        amplitudes = np.linalg.lstsq(design, np.ones_like(target), rcond=None)[0]
+        coeffs[:n_terms] = np.exp(-rates)
+        coeffs[n_terms:] = amplitudes
+    coeffs.flags.writeable = False
+    return coeffs
+
+
+def soe_tail(coeffs: np.ndarray, n_lags: int) -> np.ndarray:
+    """The fitted tail ``ŵ_{K+d}`` for d = 0 … n_lags − 1 (for reports and tests)."""
+    n_terms = coeffs.shape[0] // 2
+    r, b = coeffs[:n_terms], coeffs[n_terms:]
+    d = np.arange(n_lags, dtype=np.float64)
+    return np.exp(np.outer(d, np.log(np.where(r > 0, r, 1.0)))) @ np.where(r > 0, b, 0.0)
+
+
+def soe_weight_error(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> float:
+    """Largest relative error of the fitted tail weights over every lag j = K … N − 1."""
+    d_max = n_steps - 1 - n_exact
+    if d_max < 0:
+        return 0.0
+    w = gl_weights_np(alpha, n_steps)[n_exact:]
+    approx = soe_tail(soe_fit(float(alpha), int(n_steps), int(n_exact), int(n_terms)), d_max + 1)
+    return float(np.max(np.abs(approx - w) / np.abs(w)))
