@@ -95,6 +95,8 @@ def test_batch_equals_single_runs(compiled):
         noisy(3, **{"controller.k1": (15.0, 25.0), "noise.power": 1e-7}),
         noisy(4, **{"controller.kind": "ofstsm"}),
         noisy(5, **{"memory.kind": "window", "memory.window_length": 300}),
+        noisy(6, **{"memory.kind": "soe", "controller.beta": 0.5}),
+        noisy(7, **{"memory.kind": "soe", "memory.soe_exact": 32}),
     ]
     batch = aofstsm.simulate_batch(configs)
     for config, from_batch in zip(configs, batch, strict=True):
