@@ -53,13 +53,31 @@ def gl_weights(alpha, n_weights):
     return w
 
 
-@njit
+@njit(inline="always")
 def _dot(w, buf, start, m):
-    """Σ_{j=0}^{m} w_j buf[start + j]: the hot loop, contiguous in both operands."""
-    acc = 0.0
-    for j in range(m + 1):
-        acc += w[j] * buf[start + j]
-    return acc
+    """Σ_{j=0}^{m} w_j buf[start + j]: the hot loop, contiguous in both operands.
+
+    Four independent partial sums, because without fastmath (``_jit``) the compiler may not
+    reorder a floating-point reduction: one accumulator is bound by the add latency, four keep
+    the FMA units busy. The order is fixed, so results stay bit-reproducible.
+    NOTE: rounding differs from a left-to-right sum in the last bits (≈1e-16 relative).
+    """
+    n_terms = m + 1
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    j = 0
+    while j + 4 <= n_terms:
+        a0 += w[j] * buf[start + j]
+        a1 += w[j + 1] * buf[start + j + 1]
+        a2 += w[j + 2] * buf[start + j + 2]
+        a3 += w[j + 3] * buf[start + j + 3]
+        j += 4
+    while j < n_terms:
+        a0 += w[j] * buf[start + j]
+        j += 1
+    return (a0 + a1) + (a2 + a3)
 
 
 @njit
@@ -85,7 +103,7 @@ def weights_length(kind, n_steps, window_length, n_exact):
     return window_length
 
 
-@njit
+@njit(inline="always")
 def memory_step(
     kind, k, x, hist, w_int, w_der, coef, scale_int, scale_der, h, prev_int, out_int, out_der
 ):
