@@ -38,3 +38,23 @@ def test_numpy_baseline_notices_a_different_config(compiled):
     kernel = aofstsm.simulate(config)
     baseline = simulate_numpy(config.replace(**{"controller.k1": 25.0}))
     assert np.abs(baseline["tau"] - kernel.signal("tau")).max() > 1e-6
+
+
+def test_harness_smoke_mode_produces_every_table_column(compiled, tmp_path):
+    from benchmarks.run import COLUMNS, run
+
+    report = run(smoke=True, out=tmp_path, print_tables=False)
+    assert set(report["tables"]) == set(COLUMNS)
+    for name, columns in COLUMNS.items():
+        rows = report["tables"][name]
+        assert rows, name
+        for row in rows:
+            assert list(row) == columns, name
+            for column in columns:
+                value = row[column]
+                assert value is not None, (name, column)
+                if isinstance(value, float):
+                    assert np.isfinite(value), (name, column)
+        assert (tmp_path / f"{name}.parquet").is_file()
+    assert (tmp_path / "results.json").is_file()
+    assert (tmp_path / "steps_vs_T.png").stat().st_size > 0

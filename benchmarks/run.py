@@ -1,0 +1,472 @@
+"""The benchmark suite (issue 5): steps per second of the fused kernel, measured on this machine.
+
+Run from the repository root::
+
+    python -m benchmarks.run            # the full suite, writes benchmarks/results/
+    python -m benchmarks.run --smoke    # tiny sizes (what the test suite runs)
+
+Every table is printed and written, with the machine, to ``<out>/results.json`` (one Parquet file
+per table beside it), and the horizon sweep is plotted to ``<out>/steps_vs_T.png``.
+
+Tables (items of issue 5):
+
+1. ``single``: steps/s of one run (OF + noise, AOFSTSM, T = 10 s) per memory option, one thread.
+2. ``batch``: runs × steps / s for batches of 1 … 10,000 runs with 1 and all threads, and the
+   parallel efficiency throughput(all) / (threads × throughput(1)). Each run is T = 1 s
+   (1,000 steps) so that the 10,000-run batch takes seconds on 2 cores; SOE memory.
+3. ``horizon``: steps/s against T ∈ {1, 10, 100} s per memory option (plot), and
+   ``soe_fit``: the uncached SOE fit time against the SOE run time.
+4. ``roofline``: the full-memory history sum against a bare, vectorized jitted dot product over
+   the same lengths, both isolated (:mod:`benchmarks.roofline`) and inside the fused kernel
+   (full minus SOE run time, per history product).
+5. ``numpy``: the plain NumPy step loop (:mod:`benchmarks.numpy_loop`) and the speed-up over it.
+6. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
+   default job, process start → kernel ready.
+
+Timing: ``time.perf_counter`` around the kernel call only (arguments packed before, outputs
+allocated inside, as in ``simulate``), best of ``repeats``; the kernel is compiled before any
+timing, so compile time is never counted in steps/s. NOTE: on a shared or virtual machine the
+best of several repeats is the stable figure; the spread goes into ``spread`` (max/min − 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+import aofstsm
+from aofstsm import RunConfig
+from aofstsm.engine import call_kernel, ensure_compiled, kernel_args
+from aofstsm.fractional.soe import soe_fit
+from benchmarks import roofline
+from benchmarks.numpy_loop import simulate_numpy
+
+ROOT = Path(__file__).resolve().parent.parent
+MEMORY_OPTIONS = ("full", "window", "soe")
+
+#: Problem sizes. ``smoke`` only checks that every table and column is produced.
+SIZES = {
+    "default": dict(
+        T_single=10.0,
+        horizons=(1.0, 10.0, 100.0),
+        batch_sizes=(1, 10, 100, 1000, 10000),
+        batch_T=1.0,
+        numpy_T=10.0,
+        roofline_T=10.0,
+        repeats=5,
+    ),
+    "smoke": dict(
+        T_single=0.02,
+        horizons=(0.01, 0.02),
+        batch_sizes=(1, 3),
+        batch_T=0.01,
+        numpy_T=0.01,
+        roofline_T=0.02,
+        repeats=1,
+    ),
+}
+
+#: The columns of every table, written down once (the smoke test checks them).
+COLUMNS = {
+    "single": ["memory", "T", "n_steps", "seconds", "steps_per_s", "spread"],
+    "batch": [
+        "runs",
+        "steps_per_run",
+        "threads",
+        "throughput_1_thread",
+        "throughput_all_threads",
+        "parallel_efficiency",
+    ],
+    "horizon": ["memory", "T", "n_steps", "steps_per_s", "relative_to_shortest_T"],
+    "soe_fit": ["T", "n_steps", "fit_seconds", "run_seconds", "fit_over_run"],
+    "roofline": [
+        "T",
+        "history_products",
+        "full_memory_ns_per_product",
+        "in_kernel_ns_per_product",
+        "roofline_ns_per_product",
+        "strict_dot_ns_per_product",
+        "isolated_over_roofline",
+        "in_kernel_over_roofline",
+    ],
+    "numpy": ["memory", "T", "numpy_steps_per_s", "kernel_steps_per_s", "speedup"],
+    "startup": [
+        "cold_compile_s",
+        "cold_process_s",
+        "warm_load_s",
+        "warm_from_cache",
+        "warm_process_s",
+        "cli_default_job_s",
+    ],
+}
+
+#: The single-run benchmark config of issue 5: OF + the paper's noise, AOFSTSM.
+OF_NOISE = {"observer.feedback": "output", "noise.power": 4.0e-8}
+NO_SERIES = aofstsm.OutputConfig(timeseries=False)
+
+
+def bench_config(memory: str, T: float, **changes) -> RunConfig:
+    return RunConfig(T=T, output=NO_SERIES).replace(
+        **{"memory.kind": memory, **OF_NOISE, **changes}
+    )
+
+
+def time_kernel(args, repeats: int, threads: int) -> tuple[float, float]:
+    """Best and worst wall time of the kernel call on packed ``args`` with ``threads``."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            call_kernel(args)
+            times.append(time.perf_counter() - start)
+    finally:
+        numba.set_num_threads(previous)
+    return min(times), max(times)
+
+
+def bench_single(sizes) -> list[dict]:
+    rows = []
+    T = sizes["T_single"]
+    for memory in MEMORY_OPTIONS:
+        config = bench_config(memory, T)
+        args = kernel_args([config])
+        call_kernel(args)  # warm the caches (and the SOE fit's lru_cache)
+        best, worst = time_kernel(args, sizes["repeats"], 1)
+        rows.append(
+            dict(
+                memory=memory,
+                T=T,
+                n_steps=config.n_steps,
+                seconds=best,
+                steps_per_s=config.n_steps / best,
+                spread=worst / best - 1.0,
+            )
+        )
+    return rows
+
+
+def bench_batch(sizes) -> list[dict]:
+    rows = []
+    all_threads = numba.config.NUMBA_NUM_THREADS
+    base = bench_config("soe", sizes["batch_T"])
+    time_kernel(kernel_args([base]), 2, all_threads)  # start the thread pool outside the timing
+    for runs in sizes["batch_sizes"]:
+        args = kernel_args([base.replace(seed=seed) for seed in range(runs)])
+        total_steps = runs * base.n_steps
+        # Large batches run long enough for one repeat to be stable.
+        repeats = sizes["repeats"] if total_steps <= 1_000_000 else 1
+        one, _ = time_kernel(args, repeats, 1)
+        many, _ = time_kernel(args, repeats, all_threads)
+        rows.append(
+            dict(
+                runs=runs,
+                steps_per_run=base.n_steps,
+                threads=all_threads,
+                throughput_1_thread=total_steps / one,
+                throughput_all_threads=total_steps / many,
+                parallel_efficiency=one / (all_threads * many),
+            )
+        )
+    return rows
+
+
+def bench_horizon(sizes) -> tuple[list[dict], list[dict]]:
+    rows, fits = [], []
+    for memory in MEMORY_OPTIONS:
+        first = None
+        for T in sizes["horizons"]:
+            config = bench_config(memory, T)
+            if memory == "soe":
+                # The fit as a batch's first run of this (α, N) pays it: uncached.
+                soe_fit.cache_clear()
+                m = config.memory
+                start = time.perf_counter()
+                soe_fit(config.controller.beta - 1.0, config.n_steps, m.soe_exact, m.soe_terms)
+                fit_seconds = time.perf_counter() - start
+            args = kernel_args([config])
+            n_products = roofline.history_elements(config.n_steps)
+            repeats = sizes["repeats"] if (memory != "full" or n_products < 2e9) else 1
+            best, _ = time_kernel(args, repeats, 1)
+            rate = config.n_steps / best
+            first = rate if first is None else first
+            rows.append(
+                dict(
+                    memory=memory,
+                    T=T,
+                    n_steps=config.n_steps,
+                    steps_per_s=rate,
+                    relative_to_shortest_T=rate / first,
+                )
+            )
+            if memory == "soe":
+                fits.append(
+                    dict(
+                        T=T,
+                        n_steps=config.n_steps,
+                        fit_seconds=fit_seconds,
+                        run_seconds=best,
+                        fit_over_run=fit_seconds / best,
+                    )
+                )
+    return rows, fits
+
+
+def bench_roofline(sizes, horizon_rows) -> list[dict]:
+    T = sizes["roofline_T"]
+    config = bench_config("full", T)
+    n_steps = config.n_steps
+    beta, h = config.controller.beta, config.dt
+    products = roofline.history_elements(n_steps)
+    w = np.random.default_rng(0).random(n_steps)
+    hist = np.random.default_rng(1).random((2, n_steps))
+    timings = {}
+    for name, f, a in (
+        ("full", roofline.full_memory_sweep, (n_steps, beta, h)),
+        ("roof", roofline.bare_dot_sweep, (w, hist)),
+        ("strict", roofline.bare_dot_sweep_strict, (w, hist)),
+    ):
+        f(*a)  # compile outside the timing
+        best = float("inf")
+        for _ in range(sizes["repeats"]):
+            start = time.perf_counter()
+            f(*a)
+            best = min(best, time.perf_counter() - start)
+        timings[name] = best * 1e9 / products
+    # In the fused kernel: the full-memory run's extra time over the SOE run, per product.
+    by_key = {(r["memory"], r["T"]): r for r in horizon_rows}
+    if ("full", T) in by_key and ("soe", T) in by_key:
+        t_full = n_steps / by_key[("full", T)]["steps_per_s"]
+        t_soe = n_steps / by_key[("soe", T)]["steps_per_s"]
+        in_kernel = max(t_full - t_soe, 0.0) * 1e9 / products
+    else:
+        args_full = kernel_args([config])
+        args_soe = kernel_args([bench_config("soe", T)])
+        t_full, _ = time_kernel(args_full, sizes["repeats"], 1)
+        t_soe, _ = time_kernel(args_soe, sizes["repeats"], 1)
+        in_kernel = max(t_full - t_soe, 0.0) * 1e9 / products
+    return [
+        dict(
+            T=T,
+            history_products=products,
+            full_memory_ns_per_product=timings["full"],
+            in_kernel_ns_per_product=in_kernel,
+            roofline_ns_per_product=timings["roof"],
+            strict_dot_ns_per_product=timings["strict"],
+            isolated_over_roofline=timings["full"] / timings["roof"],
+            in_kernel_over_roofline=in_kernel / timings["roof"],
+        )
+    ]
+
+
+def bench_numpy(sizes, single_rows) -> list[dict]:
+    rows = []
+    T = sizes["numpy_T"]
+    kernel_rate = {r["memory"]: r["steps_per_s"] for r in single_rows if r["T"] == T}
+    for memory in MEMORY_OPTIONS:
+        config = bench_config(memory, T)
+        start = time.perf_counter()
+        simulate_numpy(config)
+        numpy_rate = config.n_steps / (time.perf_counter() - start)
+        if memory not in kernel_rate:
+            best, _ = time_kernel(kernel_args([config]), sizes["repeats"], 1)
+            kernel_rate[memory] = config.n_steps / best
+        rows.append(
+            dict(
+                memory=memory,
+                T=T,
+                numpy_steps_per_s=numpy_rate,
+                kernel_steps_per_s=kernel_rate[memory],
+                speedup=kernel_rate[memory] / numpy_rate,
+            )
+        )
+    return rows
+
+
+_READY_SCRIPT = (
+    "import json, time; t0 = time.perf_counter(); import aofstsm; "
+    "info = aofstsm.ensure_compiled(); "
+    "print(json.dumps(dict(seconds=info.seconds, from_cache=info.from_cache, "
+    "in_process=time.perf_counter() - t0)))"
+)
+
+
+def _ready(cache_dir: str) -> tuple[dict, float]:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    start = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-c", _READY_SCRIPT], env=env, check=True, capture_output=True, text=True
+    )
+    wall = time.perf_counter() - start
+    return json.loads(out.stdout.strip().splitlines()[-1]), wall
+
+
+def _cli_default_job(cache_dir: str, run_dir: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "aofstsm", f"hydra.run.dir={run_dir}"],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    return time.perf_counter() - start
+
+
+def bench_startup() -> list[dict]:
+    with tempfile.TemporaryDirectory(prefix="aofstsm-bench-") as tmp:
+        cache = os.path.join(tmp, "numba-cache")
+        cold, cold_wall = _ready(cache)
+        warm, warm_wall = _ready(cache)
+        cli = _cli_default_job(cache, os.path.join(tmp, "run"))
+    return [
+        dict(
+            cold_compile_s=cold["seconds"],
+            cold_process_s=cold_wall,
+            warm_load_s=warm["seconds"],
+            warm_from_cache=bool(warm["from_cache"]),
+            warm_process_s=warm_wall,
+            cli_default_job_s=cli,
+        )
+    ]
+
+
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return dict(
+        cpu=cpu,
+        cores=os.cpu_count(),
+        numba_threads=numba.config.NUMBA_NUM_THREADS,
+        threading_layer=numba.threading_layer(),
+        platform=platform.platform(),
+        python=platform.python_version(),
+        numba=numba.__version__,
+        numpy=np.__version__,
+        aofstsm=getattr(aofstsm, "__version__", "unknown"),
+    )
+
+
+def format_table(name: str, rows: list[dict]) -> str:
+    columns = COLUMNS[name]
+    cells = [[_fmt(row[c]) for c in columns] for row in rows]
+    widths = [max(len(c), *(len(r[j]) for r in cells)) for j, c in enumerate(columns)]
+    lines = [
+        f"## {name}",
+        "| " + " | ".join(c.ljust(w) for c, w in zip(columns, widths, strict=True)) + " |",
+    ]
+    lines.append("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    for r in cells:
+        lines.append("| " + " | ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) + " |")
+    return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool) or isinstance(v, str):
+        return str(v)
+    if isinstance(v, (int, np.integer)):
+        return f"{int(v):,}"
+    v = float(v)
+    if v == 0 or 1e-2 <= abs(v) < 1e4:
+        return f"{v:.3g}" if abs(v) < 10 else f"{v:.4g}"
+    return f"{v:.3e}"
+
+
+def plot_horizon(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for memory in MEMORY_OPTIONS:
+        pts = [(r["T"], r["steps_per_s"]) for r in rows if r["memory"] == memory]
+        ax.loglog(*zip(*pts, strict=True), marker="o", label=memory)
+    ax.set_xlabel("horizon T [s] (dt = 1 ms)")
+    ax.set_ylabel("steps / s (one run, one thread)")
+    ax.set_title("fused kernel, OF + noise, AOFSTSM")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(title="memory")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True) -> dict:
+    """Run the suite; returns ``{"machine", "sizes", "tables": {name: rows}}`` and writes it."""
+    sizes = SIZES["smoke" if smoke else "default"]
+    out = Path(out) if out is not None else ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    tables: dict[str, list[dict]] = {}
+    tables["startup"] = bench_startup()  # first: its subprocesses must not share our cache
+    ensure_compiled()
+    tables["single"] = bench_single(sizes)
+    tables["batch"] = bench_batch(sizes)
+    tables["horizon"], tables["soe_fit"] = bench_horizon(sizes)
+    tables["roofline"] = bench_roofline(sizes, tables["horizon"])
+    tables["numpy"] = bench_numpy(sizes, tables["single"])
+    report = dict(
+        command="python -m benchmarks.run" + (" --smoke" if smoke else ""),
+        machine=machine(),
+        sizes={k: list(v) if isinstance(v, tuple) else v for k, v in sizes.items()},
+        suite_seconds=time.perf_counter() - started,
+        tables=tables,
+    )
+    (out / "results.json").write_text(json.dumps(report, indent=2, default=_json_default))
+    try:
+        import pandas as pd
+
+        for name, rows in tables.items():
+            pd.DataFrame(rows, columns=COLUMNS[name]).to_parquet(out / f"{name}.parquet")
+    except ImportError:  # pragma: no cover - pandas/pyarrow are package dependencies
+        pass
+    plot_horizon(tables["horizon"], out / "steps_vs_T.png")
+    if print_tables:
+        print(f"# aofstsm benchmarks ({report['command']}), {report['suite_seconds']:.0f} s")
+        print(json.dumps(report["machine"]))
+        for name in COLUMNS:
+            print()
+            print(format_table(name, tables[name]))
+    return report
+
+
+def _json_default(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(type(v))
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.run", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("--smoke", action="store_true", help="tiny sizes: checks the harness only")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="results folder (default: benchmarks/results)"
+    )
+    args = parser.parse_args(argv)
+    run(smoke=args.smoke, out=args.out)
+
+
+if __name__ == "__main__":
+    main()
