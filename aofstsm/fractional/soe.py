@@ -13,14 +13,15 @@ The fit (done here, in NumPy, once per distinct (α, N, K, M) and cached): a fix
 of decay rates ``s_m`` from ``SOE_RATE_LOW / (N − K)`` (slower than the horizon: the nearly
 constant part of the tail) to ``SOE_RATE_HIGH / K`` (as fast as the weights change just past the
 exact window), and the amplitudes ``b_m`` from a linear least-squares fit of the *relative* error
-``(ŵ_j − w_j) / w_j`` on every lag up to 256 plus 3000 log-spaced lags up to N − K − 1. The
+``(ŵ_j − w_j) / w_j`` on every lag up to 128 plus 600 log-spaced lags up to N − K − 1 (solved by
+:func:`_lstsq`). The
 weights of order α ∈ (−1, 0) are completely monotone in j (they are a Laplace transform,
 ``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why a handful of
 exponentials on a geometric grid represents them to ~1e-7 over several decades of lag.
 
 NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
-cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, N ≤ 1e5 is ~5e3, i.e. ~1e-12 of
-roundoff in the tail sum. :func:`soe_weight_error` reports the fit's largest relative weight
+cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, 100 ≤ N ≤ 1e5, 0.05 ≤ β ≤ 0.99 is
+~2e4, i.e. ~4e-12 of roundoff in the tail sum. :func:`soe_weight_error` reports the fit's largest relative weight
 error on every lag, and the tests check the operator against full memory.
 """
 
@@ -35,8 +36,8 @@ SOE_RATE_LOW = 0.2
 #: Fastest decay rate, in units of 1 / K.
 SOE_RATE_HIGH = 8.0
 #: Lags fitted one by one before the log-spaced sample starts.
-_DENSE_LAGS = 256
-_LOG_LAGS = 3000
+_DENSE_LAGS = 128
+_LOG_LAGS = 600
 
 
 def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
@@ -47,6 +48,32 @@ def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
     j = np.arange(1, n_weights, dtype=np.float64)
     factors = np.concatenate([[1.0], 1.0 - (alpha + 1.0) / j])
     return np.cumprod(factors[:n_weights])
+
+
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Minimum-norm least squares, as ``np.linalg.lstsq(A, b, rcond=None)``, for tall thin A.
+
+    Householder QR in plain NumPy array operations, then a truncated SVD of the small R factor.
+    NOTE: not ``np.linalg.lstsq`` itself: on a loaded 2-core machine OpenBLAS's threads made
+    that one call take 0.1–0.2 s instead of ~2 ms (measured), longer than the run it serves.
+    """
+    A = np.array(A, dtype=np.float64)
+    b = np.array(b, dtype=np.float64)
+    m, n = A.shape
+    for j in range(min(m, n)):
+        v = A[j:, j].copy()
+        norm = np.sqrt((v * v).sum())
+        if norm == 0.0:
+            continue
+        v[0] += norm if v[0] >= 0.0 else -norm
+        scale = 2.0 / (v * v).sum()
+        sub = A[j:, j:]
+        sub -= np.outer(v, scale * (v[:, None] * sub).sum(axis=0))
+        b[j:] -= v * (scale * (v * b[j:]).sum())
+    R = np.triu(A[:n, :n])
+    U, sv, Vt = np.linalg.svd(R)
+    keep = sv > np.finfo(np.float64).eps * max(m, n) * sv[0]
+    return Vt[keep].T @ ((U[:, keep].T @ b[:n]) / sv[keep])
 
 
 @lru_cache(maxsize=256)
@@ -87,7 +114,7 @@ def soe_fit(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> np.ndarra
         target = w[n_exact + lags]
         rates = np.geomspace(SOE_RATE_LOW / (d_max + 1), SOE_RATE_HIGH / n_exact, n_terms)
         design = np.exp(-np.outer(lags, rates)) / target[:, None]
-        amplitudes = np.linalg.lstsq(design, np.ones_like(target), rcond=None)[0]
+        amplitudes = _lstsq(design, np.ones_like(target))
         coeffs[:n_terms] = np.exp(-rates)
         coeffs[n_terms:] = amplitudes
     coeffs.flags.writeable = False
