@@ -21,8 +21,8 @@ exponentials on a geometric grid represents them to ~1e-7 over several decades o
 
 NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
 cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, 100 ≤ N ≤ 1e5, 0.05 ≤ β ≤ 0.99 is
-~2e4, i.e. ~4e-12 of roundoff in the tail sum. :func:`soe_weight_error` reports the fit's largest relative weight
-error on every lag, and the tests check the operator against full memory.
+~2e4, i.e. ~4e-12 of roundoff in the tail sum. :func:`soe_weight_error` reports the fit's
+largest relative weight error on every lag, and the tests check the operator against full memory.
 """
 
 from __future__ import annotations
