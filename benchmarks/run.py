@@ -165,10 +165,12 @@ def bench_batch(sizes) -> list[dict]:
     for runs in sizes["batch_sizes"]:
         args = kernel_args([base.replace(seed=seed) for seed in range(runs)])
         total_steps = runs * base.n_steps
-        # Large batches run long enough for one repeat to be stable.
-        repeats = sizes["repeats"] if total_steps <= 1_000_000 else 1
-        one, _ = time_kernel(args, repeats, 1)
-        many, _ = time_kernel(args, repeats, all_threads)
+        # 1 and all threads alternate, so that a busy spell on a shared machine hits both.
+        repeats = sizes["repeats"] if total_steps <= 1_000_000 else min(2, sizes["repeats"])
+        one = many = float("inf")
+        for _ in range(repeats):
+            one = min(one, time_kernel(args, 1, 1)[0])
+            many = min(many, time_kernel(args, 1, all_threads)[0])
         rows.append(
             dict(
                 runs=runs,
@@ -354,6 +356,7 @@ def machine() -> dict:
     except OSError:
         pass
     return dict(
+        load_average=list(os.getloadavg()),
         cpu=cpu,
         cores=os.cpu_count(),
         numba_threads=numba.config.NUMBA_NUM_THREADS,
@@ -417,6 +420,7 @@ def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True)
     out = Path(out) if out is not None else ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
+    load_at_start = list(os.getloadavg())
     tables: dict[str, list[dict]] = {}
     tables["startup"] = bench_startup()  # first: its subprocesses must not share our cache
     ensure_compiled()
@@ -428,6 +432,7 @@ def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True)
     report = dict(
         command="python -m benchmarks.run" + (" --smoke" if smoke else ""),
         machine=machine(),
+        load_average_at_start=load_at_start,
         sizes={k: list(v) if isinstance(v, tuple) else v for k, v in sizes.items()},
         suite_seconds=time.perf_counter() - started,
         tables=tables,
@@ -444,6 +449,8 @@ def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True)
     if print_tables:
         print(f"# aofstsm benchmarks ({report['command']}), {report['suite_seconds']:.0f} s")
         print(json.dumps(report["machine"]))
+        load_at_end = report["machine"]["load_average"]
+        print(f"load average (1, 5, 15 min): at start {load_at_start}, at end {load_at_end}")
         for name in COLUMNS:
             print()
             print(format_table(name, tables[name]))
