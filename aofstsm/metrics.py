@@ -75,7 +75,7 @@ _COMBINE = {
 }
 
 
-@njit
+@njit(inline="always")
 def accumulate(acc, k, t, h, e, tau, transient, tol):
     """Fold sample k (errors ``e`` and torques ``tau``, each (n,)) into ``acc`` (n, N_ACC)."""
     n = e.shape[0]

@@ -29,7 +29,7 @@ def noise_sigma(power, sample_time):
     return math.sqrt(power / sample_time)
 
 
-@njit
+@njit(inline="always")
 def splitmix64(state):
     """One SplitMix64 step: returns ``(new_state, output)``."""
     state = state + _GOLDEN
@@ -39,7 +39,7 @@ def splitmix64(state):
     return state, z ^ (z >> _S31)
 
 
-@njit
+@njit(inline="always")
 def standard_normal(state):
     """One N(0, 1) draw by Box–Muller from two 53-bit uniforms: ``(new_state, value)``."""
     state, a = splitmix64(state)

@@ -20,7 +20,7 @@ PAPER = 0
 TRAJECTORY_JOINTS = {"paper": 2}
 
 
-@njit
+@njit(inline="always")
 def desired(kind, t, qd, qd_dot, qd_ddot):
     """Write q_d(t), q̇_d(t), q̈_d(t) into the three (n,) arrays."""
     s3 = math.sin(3.0 * t)

@@ -6,7 +6,8 @@ Run from the repository root::
     python -m benchmarks.run --smoke    # tiny sizes (what the test suite runs)
 
 Every table is printed and written, with the machine, to ``<out>/results.json`` (one Parquet file
-per table beside it), and the horizon sweep is plotted to ``<out>/steps_vs_T.png``.
+per table beside it, and the printed text as ``tables.md``), and the horizon sweep is plotted to
+``<out>/steps_vs_T.png``.
 
 Tables (items of issue 5):
 
@@ -446,14 +447,15 @@ def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True)
     except ImportError:  # pragma: no cover - pandas/pyarrow are package dependencies
         pass
     plot_horizon(tables["horizon"], out / "steps_vs_T.png")
+    text = [f"# aofstsm benchmarks (`{report['command']}`), {report['suite_seconds']:.0f} s"]
+    text.append(json.dumps(report["machine"]))
+    load_at_end = report["machine"]["load_average"]
+    text.append(f"load average (1, 5, 15 min): at start {load_at_start}, at end {load_at_end}")
+    for name in COLUMNS:
+        text += ["", format_table(name, tables[name])]
+    (out / "tables.md").write_text("\n".join(text) + "\n")
     if print_tables:
-        print(f"# aofstsm benchmarks ({report['command']}), {report['suite_seconds']:.0f} s")
-        print(json.dumps(report["machine"]))
-        load_at_end = report["machine"]["load_average"]
-        print(f"load average (1, 5, 15 min): at start {load_at_start}, at end {load_at_end}")
-        for name in COLUMNS:
-            print()
-            print(format_table(name, tables[name]))
+        print("\n".join(text))
     return report
 
 

@@ -57,4 +57,5 @@ def test_harness_smoke_mode_produces_every_table_column(compiled, tmp_path):
                     assert np.isfinite(value), (name, column)
         assert (tmp_path / f"{name}.parquet").is_file()
     assert (tmp_path / "results.json").is_file()
+    assert (tmp_path / "tables.md").read_text().count("## ") == len(COLUMNS)
     assert (tmp_path / "steps_vs_T.png").stat().st_size > 0

@@ -31,24 +31,24 @@ N_JOINT_GAINS = len(JOINT_GAIN_NAMES)
 K1_BAR, K2_BAR, K1, K2, N_GAIN, SIGMA0 = 0, 1, 2, 3, 4, 5
 
 
-@njit
+@njit(inline="always")
 def sign(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@njit
+@njit(inline="always")
 def sig(x, p):
     """sig(x)^p = |x|^p sign(x)."""
     return math.copysign(abs(x) ** p, x) if x != 0.0 else 0.0
 
 
-@njit
+@njit(inline="always")
 def sliding_surface(e, edot, d_int, k1_bar, k2_bar):
     """s = ė + k̄1 D^{β−1} sig(e)^ν + k̄2 e (eq. 12)."""
     return edot + k1_bar * d_int + k2_bar * e
 
 
-@njit
+@njit(inline="always")
 def controller_step(
     kind, i, e, edot, q_hat, qdot_hat, qdd_d, d_int, d_der, gains, eta, sigma_hat, zeta, gamma, h
 ):

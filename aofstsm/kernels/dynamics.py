@@ -8,7 +8,7 @@ from aofstsm.plants import two_link
 TWO_LINK = 0
 
 
-@njit
+@njit(inline="always")
 def plant_terms(kind, p, q, qdot, M, bias, work):
     """M(q) and C q̇ + G + d for the plant ``kind`` (the family's one switch)."""
     if kind == TWO_LINK:
@@ -16,7 +16,7 @@ def plant_terms(kind, p, q, qdot, M, bias, work):
         two_link.bias_forces(p, q, qdot, bias, work)
 
 
-@njit
+@njit(inline="always")
 def cholesky_solve(M, b):
     """Solve M x = b in place (x overwrites b; M is overwritten by its Cholesky factor).
 
@@ -46,7 +46,7 @@ def cholesky_solve(M, b):
         b[i] = v / M[i, i]
 
 
-@njit
+@njit(inline="always")
 def forward_dynamics(kind, p, q, qdot, tau, qddot, M, work):
     """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (SPEC §1, eq. 7)."""
     plant_terms(kind, p, q, qdot, M, qddot, work)
@@ -55,7 +55,7 @@ def forward_dynamics(kind, p, q, qdot, tau, qddot, M, work):
     cholesky_solve(M, qddot)
 
 
-@njit
+@njit(inline="always")
 def rk4_step(kind, p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
     """Classic RK4 over one step with τ held (zero-order hold), in place on ``q``, ``qdot``.
 

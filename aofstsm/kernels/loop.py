@@ -14,6 +14,13 @@ the start of the step:
 
 No Python runs per step and nothing is allocated per step: every buffer is allocated once per
 run inside the ``prange`` body, so a batch needs no per-run memory beyond the threads' runs.
+
+Every part this loop calls per step (the family switches and what they call: memory, plant and
+RK4, differentiator, controller, trajectory, noise, metrics) is ``@njit(inline="always")``, so
+Numba inlines it into this loop's IR. Measured (issue 5, 2-core x86-64): a call between
+separately compiled functions passes every array as a struct with its reference count, and
+inlining took RK4 from 560 to 250 ns per step and the whole step (SOE memory, OF + noise) from
+1.25 to 0.95 µs, with bit-identical results; the price is a longer cold compile.
 """
 
 from __future__ import annotations

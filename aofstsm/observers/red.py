@@ -31,12 +31,12 @@ EULER, TAYLOR = 0, 1
 LEVANT_LAMBDAS = (1.1, 1.5, 2.0)
 
 
-@njit
+@njit(inline="always")
 def _sig(x, p):
     return math.copysign(abs(x) ** p, x) if x != 0.0 else 0.0
 
 
-@njit
+@njit(inline="always")
 def red_step(kind, z, y, c0, c1, c2, h):
     """Advance one joint's differentiator state ``z`` (3,) by one sample.
 

@@ -33,7 +33,7 @@ N_PARAMS = len(PARAM_NAMES)
 M1, M2, I1, I2, L1, L2, G, GRAVITY_AS_PRINTED, DISTURBANCE_SCALE = range(N_PARAMS)
 
 
-@njit
+@njit(inline="always")
 def mass_matrix(p, q, M):
     """Inertia matrix M(q) (SPEC §1), written into ``M`` (2, 2)."""
     m2l1l2c = p[M2] * p[L1] * p[L2] * math.cos(q[1])
@@ -44,7 +44,7 @@ def mass_matrix(p, q, M):
     M[1, 1] = m2l2sq + p[I2]
 
 
-@njit
+@njit(inline="always")
 def coriolis_times_qdot(p, q, qdot, out):
     """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (SPEC §1)."""
     h = p[M2] * p[L1] * p[L2] * math.sin(q[1])
@@ -52,7 +52,7 @@ def coriolis_times_qdot(p, q, qdot, out):
     out[1] = h * qdot[0] * qdot[0]
 
 
-@njit
+@njit(inline="always")
 def gravity(p, q, out):
     """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (SPEC §1)."""
     g = p[G]
@@ -62,7 +62,7 @@ def gravity(p, q, out):
     out[1] = p[M2] * g * p[L2] * c12
 
 
-@njit
+@njit(inline="always")
 def disturbance(p, q, qdot, out):
     """The paper's disturbance d = [0.5 q̇1 + sin 3q1, 1.3 q̇2 − sin 2q2], scaled (SPEC §1)."""
     scale = p[DISTURBANCE_SCALE]
@@ -70,7 +70,7 @@ def disturbance(p, q, qdot, out):
     out[1] = scale * (1.3 * qdot[1] - math.sin(2.0 * q[1]))
 
 
-@njit
+@njit(inline="always")
 def bias_forces(p, q, qdot, out, work):
     """C(q, q̇) q̇ + G(q) + d into ``out``: all but M q̈ in M q̈ + C q̇ + G + d = τ (eq. 41).
 
@@ -85,7 +85,7 @@ def bias_forces(p, q, qdot, out, work):
     out[1] += work[1]
 
 
-@njit
+@njit(inline="always")
 def potential_energy(p, q):
     """Potential energy for the textbook gravity (SPEC §1 energy check)."""
     return (p[M1] + p[M2]) * p[G] * p[L1] * math.sin(q[0]) + p[M2] * p[G] * p[L2] * math.sin(
