@@ -25,9 +25,10 @@ Tables (items of issue 5):
    default job, process start → kernel ready.
 
 Timing: ``time.perf_counter`` around the kernel call only (arguments packed before, outputs
-allocated inside, as in ``simulate``), best of ``repeats``; the kernel is compiled before any
-timing, so compile time is never counted in steps/s. NOTE: on a shared or virtual machine the
-best of several repeats is the stable figure; the spread goes into ``spread`` (max/min − 1).
+allocated inside, as in ``simulate``), best of at least ``repeats`` calls and of as many as fit in
+``budget`` seconds; the kernel is compiled before any timing, so compile time is never counted in
+steps/s. NOTE: on a shared or virtual machine the best of many calls is the stable figure; the
+spread goes into ``spread`` (max/min − 1), and the load average at start and end is recorded.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ SIZES = {
         numpy_T=10.0,
         roofline_T=10.0,
         repeats=5,
+        budget=1.0,
     ),
     "smoke": dict(
         T_single=0.02,
@@ -74,6 +76,7 @@ SIZES = {
         numpy_T=0.01,
         roofline_T=0.02,
         repeats=1,
+        budget=0.0,
     ),
 }
 
@@ -122,13 +125,18 @@ def bench_config(memory: str, T: float, **changes) -> RunConfig:
     )
 
 
-def time_kernel(args, repeats: int, threads: int) -> tuple[float, float]:
-    """Best and worst wall time of the kernel call on packed ``args`` with ``threads``."""
+def time_kernel(args, repeats: int, threads: int, budget: float = 0.0) -> tuple[float, float]:
+    """Best and worst wall time of the kernel call on packed ``args`` with ``threads``.
+
+    At least ``repeats`` calls, and more (up to 50) until ``budget`` seconds have gone by: on a
+    shared machine the best of many short calls is the one that ran undisturbed.
+    """
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
         times = []
-        for _ in range(repeats):
+        started = time.perf_counter()
+        while len(times) < repeats or (time.perf_counter() - started < budget and len(times) < 50):
             start = time.perf_counter()
             call_kernel(args)
             times.append(time.perf_counter() - start)
@@ -144,7 +152,7 @@ def bench_single(sizes) -> list[dict]:
         config = bench_config(memory, T)
         args = kernel_args([config])
         call_kernel(args)  # warm the caches (and the SOE fit's lru_cache)
-        best, worst = time_kernel(args, sizes["repeats"], 1)
+        best, worst = time_kernel(args, sizes["repeats"], 1, sizes["budget"])
         rows.append(
             dict(
                 memory=memory,
@@ -169,9 +177,12 @@ def bench_batch(sizes) -> list[dict]:
         # 1 and all threads alternate, so that a busy spell on a shared machine hits both.
         repeats = sizes["repeats"] if total_steps <= 1_000_000 else min(2, sizes["repeats"])
         one = many = float("inf")
-        for _ in range(repeats):
+        started = time.perf_counter()
+        done = 0
+        while done < repeats or (time.perf_counter() - started < sizes["budget"] and done < 50):
             one = min(one, time_kernel(args, 1, 1)[0])
             many = min(many, time_kernel(args, 1, all_threads)[0])
+            done += 1
         rows.append(
             dict(
                 runs=runs,
@@ -201,7 +212,7 @@ def bench_horizon(sizes) -> tuple[list[dict], list[dict]]:
             args = kernel_args([config])
             n_products = roofline.history_elements(config.n_steps)
             repeats = sizes["repeats"] if (memory != "full" or n_products < 2e9) else 1
-            best, _ = time_kernel(args, repeats, 1)
+            best, _ = time_kernel(args, repeats, 1, sizes["budget"] if repeats > 1 else 0.0)
             rate = config.n_steps / best
             first = rate if first is None else first
             rows.append(
