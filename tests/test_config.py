@@ -1,5 +1,6 @@
 """Bad input is refused before any work, naming the field, the value and the rule (SPEC §7)."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -127,6 +128,8 @@ def test_conf_defaults_compose_to_the_dataclass_defaults():
         assert noise.noise.power == 4e-8
         window = to_run_config(compose(config_name="config", overrides=["memory=window"]))
         assert window.memory.kind == "window"
+        soe = to_run_config(compose(config_name="config", overrides=["memory=soe"]))
+        assert soe.memory == dataclasses.replace(RunConfig().memory, kind="soe")
 
 
 @pytest.mark.parametrize(
@@ -135,6 +138,7 @@ def test_conf_defaults_compose_to_the_dataclass_defaults():
         ("controller.beta=1.5", "controller.beta"),
         ("observer.L=-3", "observer.L"),
         ("memory.kind=soe_typo", "memory.kind"),
+        ("memory.soe_terms=0", "memory.soe_terms"),
         ("T=0", "T"),
     ],
 )

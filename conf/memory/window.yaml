@@ -3,3 +3,5 @@
 kind: window
 window_length: 1000
 definition: riemann_liouville
+soe_exact: 64
+soe_terms: 20
