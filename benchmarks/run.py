@@ -435,12 +435,20 @@ def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True)
     load_at_start = list(os.getloadavg())
     tables: dict[str, list[dict]] = {}
     tables["startup"] = bench_startup()  # first: its subprocesses must not share our cache
-    ensure_compiled()
-    tables["single"] = bench_single(sizes)
+    # The one-thread tables come before anything runs on more threads (a precaution: measured
+    # here, a one-run batch on 2 threads ran 1.5x slower than on 1, its idle OpenMP worker
+    # spinning beside it; on a 2-vCPU VM that can share a physical core).
+    previous_threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        ensure_compiled()
+        tables["single"] = bench_single(sizes)
+        tables["horizon"], tables["soe_fit"] = bench_horizon(sizes)
+        tables["roofline"] = bench_roofline(sizes, tables["horizon"])
+        tables["numpy"] = bench_numpy(sizes, tables["single"])
+    finally:
+        numba.set_num_threads(previous_threads)
     tables["batch"] = bench_batch(sizes)
-    tables["horizon"], tables["soe_fit"] = bench_horizon(sizes)
-    tables["roofline"] = bench_roofline(sizes, tables["horizon"])
-    tables["numpy"] = bench_numpy(sizes, tables["single"])
     report = dict(
         command="python -m benchmarks.run" + (" --smoke" if smoke else ""),
         machine=machine(),
