@@ -13,7 +13,9 @@ Tables (items of issue 5):
 
 1. ``single``: steps/s of one run (OF + noise, AOFSTSM, T = 10 s) per memory option, one thread.
 2. ``batch``: runs × steps / s for batches of 1 … 10,000 runs with 1 and all threads, and the
-   parallel efficiency throughput(all) / (threads × throughput(1)). Each run is T = 1 s
+   parallel efficiency throughput(all) / (threads × throughput(1)), with the CPU share the
+   all-thread call got (process CPU time / (wall × threads): below 1 when other processes held
+   cores, and then the efficiency measures the machine, not the kernel). Each run is T = 1 s
    (1,000 steps) so that the 10,000-run batch takes seconds on 2 cores; SOE memory.
 3. ``horizon``: steps/s against T ∈ {1, 10, 100} s per memory option (plot), and
    ``soe_fit``: the uncached SOE fit time against the SOE run time.
@@ -90,6 +92,7 @@ COLUMNS = {
         "throughput_1_thread",
         "throughput_all_threads",
         "parallel_efficiency",
+        "cpu_share_all_threads",
     ],
     "horizon": ["memory", "T", "n_steps", "steps_per_s", "relative_to_shortest_T"],
     "soe_fit": ["T", "n_steps", "fit_seconds", "run_seconds", "fit_over_run"],
@@ -131,18 +134,30 @@ def time_kernel(args, repeats: int, threads: int, budget: float = 0.0) -> tuple[
     At least ``repeats`` calls, and more (up to 50) until ``budget`` seconds have gone by: on a
     shared machine the best of many short calls is the one that ran undisturbed.
     """
+    best, worst, _ = _time_kernel(args, repeats, threads, budget)
+    return best, worst
+
+
+def _time_kernel(args, repeats, threads, budget):
+    """:func:`time_kernel`, plus the CPU share of the best call: process CPU time over
+    (wall time × threads); below 1 when other processes held some of the cores."""
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
         times = []
+        share = 0.0
         started = time.perf_counter()
         while len(times) < repeats or (time.perf_counter() - started < budget and len(times) < 50):
+            cpu = time.process_time()
             start = time.perf_counter()
             call_kernel(args)
-            times.append(time.perf_counter() - start)
+            wall = time.perf_counter() - start
+            if not times or wall < min(times):
+                share = (time.process_time() - cpu) / (wall * threads)
+            times.append(wall)
     finally:
         numba.set_num_threads(previous)
-    return min(times), max(times)
+    return min(times), max(times), share
 
 
 def bench_single(sizes) -> list[dict]:
@@ -177,11 +192,14 @@ def bench_batch(sizes) -> list[dict]:
         # 1 and all threads alternate, so that a busy spell on a shared machine hits both.
         repeats = sizes["repeats"] if total_steps <= 1_000_000 else min(2, sizes["repeats"])
         one = many = float("inf")
+        share = 0.0
         started = time.perf_counter()
         done = 0
         while done < repeats or (time.perf_counter() - started < sizes["budget"] and done < 50):
             one = min(one, time_kernel(args, 1, 1)[0])
-            many = min(many, time_kernel(args, 1, all_threads)[0])
+            wall, _, call_share = _time_kernel(args, 1, all_threads, 0.0)
+            if wall < many:
+                many, share = wall, call_share
             done += 1
         rows.append(
             dict(
@@ -191,6 +209,7 @@ def bench_batch(sizes) -> list[dict]:
                 throughput_1_thread=total_steps / one,
                 throughput_all_threads=total_steps / many,
                 parallel_efficiency=one / (all_threads * many),
+                cpu_share_all_threads=share,
             )
         )
     return rows
