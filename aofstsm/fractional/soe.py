@@ -31,6 +31,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from aofstsm._jit import njit
+
 #: Slowest decay rate, in units of 1 / (N − K).
 SOE_RATE_LOW = 0.2
 #: Fastest decay rate, in units of 1 / K.
@@ -50,26 +52,51 @@ def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
     return np.cumprod(factors[:n_weights])
 
 
+@njit
+def _householder(A, b):
+    """In place: A ← R (upper triangle of its first n rows), b ← Qᵀ b, by Householder QR."""
+    m, n = A.shape
+    v = np.empty(m)
+    for j in range(min(m, n)):
+        norm = 0.0
+        for i in range(j, m):
+            norm += A[i, j] * A[i, j]
+        norm = np.sqrt(norm)
+        if norm == 0.0:
+            continue
+        for i in range(j, m):
+            v[i] = A[i, j]
+        v[j] += norm if v[j] >= 0.0 else -norm
+        vv = 0.0
+        for i in range(j, m):
+            vv += v[i] * v[i]
+        scale = 2.0 / vv
+        for c in range(j, n):
+            dot = 0.0
+            for i in range(j, m):
+                dot += v[i] * A[i, c]
+            dot *= scale
+            for i in range(j, m):
+                A[i, c] -= dot * v[i]
+        dot = 0.0
+        for i in range(j, m):
+            dot += v[i] * b[i]
+        dot *= scale
+        for i in range(j, m):
+            b[i] -= dot * v[i]
+
+
 def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Minimum-norm least squares, as ``np.linalg.lstsq(A, b, rcond=None)``, for tall thin A.
 
-    Householder QR in plain NumPy array operations, then a truncated SVD of the small R factor.
+    Householder QR (jitted: ~0.1 ms for 728 × 20), then a truncated SVD of the small n × n R.
     NOTE: not ``np.linalg.lstsq`` itself: on a loaded 2-core machine OpenBLAS's threads made
     that one call take 0.1–0.2 s instead of ~2 ms (measured), longer than the run it serves.
     """
     A = np.array(A, dtype=np.float64)
     b = np.array(b, dtype=np.float64)
     m, n = A.shape
-    for j in range(min(m, n)):
-        v = A[j:, j].copy()
-        norm = np.sqrt((v * v).sum())
-        if norm == 0.0:
-            continue
-        v[0] += norm if v[0] >= 0.0 else -norm
-        scale = 2.0 / (v * v).sum()
-        sub = A[j:, j:]
-        sub -= np.outer(v, scale * (v[:, None] * sub).sum(axis=0))
-        b[j:] -= v * (scale * (v * b[j:]).sum())
+    _householder(A, b)
     R = np.triu(A[:n, :n])
     U, sv, Vt = np.linalg.svd(R)
     keep = sv > np.finfo(np.float64).eps * max(m, n) * sv[0]
