@@ -4,6 +4,7 @@ Run from the repository root::
 
     python -m benchmarks.run            # the full suite, writes benchmarks/results/
     python -m benchmarks.run --smoke    # tiny sizes (what the test suite runs)
+    python -m benchmarks.run --wait-idle 600   # on a shared machine: start when it is idle
 
 Every table is printed and written, with the machine, to ``<out>/results.json`` (one Parquet file
 per table beside it, and the printed text as ``tables.md``), and the horizon sweep is plotted to
@@ -445,33 +446,70 @@ def plot_horizon(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def run(smoke: bool = False, out: Path | None = None, print_tables: bool = True) -> dict:
+def _cpu_idle_fraction(seconds: float) -> float | None:
+    """Fraction of all cores idle over ``seconds`` (Linux ``/proc/stat``; None elsewhere)."""
+
+    def sample():
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
+        values = [int(v) for v in fields]
+        return sum(values), values[3] + values[4]
+
+    try:
+        total0, idle0 = sample()
+        time.sleep(seconds)
+        total1, idle1 = sample()
+    except (OSError, ValueError, IndexError):
+        return None
+    return (idle1 - idle0) / max(1, total1 - total0)
+
+
+def wait_for_idle(max_wait: float, threshold: float = 0.95) -> float:
+    """Wait until the machine is ``threshold`` idle over 5 s, at most ``max_wait`` s; returns
+    the seconds waited (a shared machine's other work would otherwise be in the figures)."""
+    started = time.perf_counter()
+    while time.perf_counter() - started < max_wait:
+        idle = _cpu_idle_fraction(5.0)
+        if idle is None or idle >= threshold:
+            break
+    return time.perf_counter() - started
+
+
+def run(
+    smoke: bool = False, out: Path | None = None, print_tables: bool = True, wait_idle: float = 0.0
+) -> dict:
     """Run the suite; returns ``{"machine", "sizes", "tables": {name: rows}}`` and writes it."""
     sizes = SIZES["smoke" if smoke else "default"]
     out = Path(out) if out is not None else ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
+    waited = wait_for_idle(wait_idle) if wait_idle > 0 else 0.0
     started = time.perf_counter()
     load_at_start = list(os.getloadavg())
     tables: dict[str, list[dict]] = {}
-    tables["startup"] = bench_startup()  # first: its subprocesses must not share our cache
-    # The one-thread tables come before anything runs on more threads (a precaution: measured
-    # here, a one-run batch on 2 threads ran 1.5x slower than on 1, its idle OpenMP worker
-    # spinning beside it; on a 2-vCPU VM that can share a physical core).
     previous_threads = numba.get_num_threads()
-    numba.set_num_threads(1)
+    numba.set_num_threads(1)  # compile and warm up on one thread: no idle worker spinning yet
     try:
         ensure_compiled()
         tables["single"] = bench_single(sizes)
+    finally:
+        numba.set_num_threads(previous_threads)
+    # The batch table needs both cores free, so it runs early (after ``--wait-idle``, if given);
+    # its CPU-share column says whether it got them.
+    tables["batch"] = bench_batch(sizes)
+    numba.set_num_threads(1)
+    try:
         tables["horizon"], tables["soe_fit"] = bench_horizon(sizes)
         tables["roofline"] = bench_roofline(sizes, tables["horizon"])
         tables["numpy"] = bench_numpy(sizes, tables["single"])
     finally:
         numba.set_num_threads(previous_threads)
-    tables["batch"] = bench_batch(sizes)
+    tables["startup"] = bench_startup()  # subprocesses with their own, fresh Numba cache
     report = dict(
-        command="python -m benchmarks.run" + (" --smoke" if smoke else ""),
+        command="python -m benchmarks.run"
+        + (" --smoke" if smoke else "")
+        + (f" --wait-idle {wait_idle:g}" if wait_idle > 0 else ""),
         machine=machine(),
         load_average_at_start=load_at_start,
+        waited_for_idle_s=waited,
         sizes={k: list(v) if isinstance(v, tuple) else v for k, v in sizes.items()},
         suite_seconds=time.perf_counter() - started,
         tables=tables,
@@ -511,8 +549,15 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--out", type=Path, default=None, help="results folder (default: benchmarks/results)"
     )
+    parser.add_argument(
+        "--wait-idle",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="first wait (at most SECONDS) until the machine is 95%% idle over 5 s",
+    )
     args = parser.parse_args(argv)
-    run(smoke=args.smoke, out=args.out)
+    run(smoke=args.smoke, out=args.out, wait_idle=args.wait_idle)
 
 
 if __name__ == "__main__":
