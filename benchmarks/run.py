@@ -19,7 +19,7 @@ Tables (items of issue 5):
    cores, and then the efficiency measures the machine, not the kernel). Each run is T = 1 s
    (1,000 steps) so that the 10,000-run batch takes seconds on 2 cores; SOE memory.
 3. ``horizon``: steps/s against T ∈ {1, 10, 100} s per memory option (plot), and
-   ``soe_fit``: the uncached SOE fit time against the SOE run time.
+   ``soe_fit``: the uncached SOE fit time (best of 3) against the SOE run time.
 4. ``roofline``: the full-memory history sum against a bare, vectorized jitted dot product over
    the same lengths, both isolated (:mod:`benchmarks.roofline`) and inside the fused kernel
    (full minus SOE run time, per history product).
@@ -223,12 +223,14 @@ def bench_horizon(sizes) -> tuple[list[dict], list[dict]]:
         for T in sizes["horizons"]:
             config = bench_config(memory, T)
             if memory == "soe":
-                # The fit as a batch's first run of this (α, N) pays it: uncached.
-                soe_fit.cache_clear()
+                # The fit as a batch's first run of this (α, N) pays it: uncached, best of 3.
                 m = config.memory
-                start = time.perf_counter()
-                soe_fit(config.controller.beta - 1.0, config.n_steps, m.soe_exact, m.soe_terms)
-                fit_seconds = time.perf_counter() - start
+                fit_seconds = float("inf")
+                for _ in range(3):
+                    soe_fit.cache_clear()
+                    start = time.perf_counter()
+                    soe_fit(config.controller.beta - 1.0, config.n_steps, m.soe_exact, m.soe_terms)
+                    fit_seconds = min(fit_seconds, time.perf_counter() - start)
             args = kernel_args([config])
             n_products = roofline.history_elements(config.n_steps)
             repeats = sizes["repeats"] if (memory != "full" or n_products < 2e9) else 1
