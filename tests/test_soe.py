@@ -112,3 +112,17 @@ def test_fit_coefficients_are_read_only():
     coef = soe_fit(-0.5, 1000, K, M)
     with pytest.raises(ValueError):
         coef[0] = 1.0
+
+
+def test_own_least_squares_matches_numpy_lstsq():
+    from aofstsm.fractional.soe import _lstsq
+
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(300, 12))
+    b = rng.normal(size=300)
+    np.testing.assert_allclose(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0], rtol=1e-10)
+    # Rank-deficient: the minimum-norm solution, as lstsq gives.
+    A[:, 5] = A[:, 4]
+    np.testing.assert_allclose(
+        _lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0], rtol=1e-8, atol=1e-12
+    )

@@ -9,7 +9,7 @@ so that the tail sum ``Σ_{j=K}^{k} w_j x_{k−j} ≈ Σ_m b_m U_{m,k}`` with on
 ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}`` (the sample leaving the exact window); see
 :func:`aofstsm.fractional.gl.memory_step`.
 
-The fit (done here, in NumPy, once per distinct (α, N, K, M) and cached): a fixed geometric grid
+The fit (here, above the kernel, once per distinct (α, N, K, M), cached): a fixed geometric grid
 of decay rates ``s_m`` from ``SOE_RATE_LOW / (N − K)`` (slower than the horizon: the nearly
 constant part of the tail) to ``SOE_RATE_HIGH / K`` (as fast as the weights change just past the
 exact window), and the amplitudes ``b_m`` from a linear least-squares fit of the *relative* error
