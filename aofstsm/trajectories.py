@@ -33,7 +33,7 @@ PAPER, SINES, MIN_JERK = 0, 1, 2
 TRAJECTORY_JOINTS = {"paper": 2, "sines": 0, "min_jerk": 0}
 
 
-@njit
+@njit(inline="always")
 def _paper(t, qd, qd_dot, qd_ddot):
     s3 = math.sin(3.0 * t)
     c3 = math.cos(3.0 * t)
@@ -90,7 +90,7 @@ def _min_jerk(t, params, qd, qd_dot, qd_ddot):
             qd_ddot[i] = delta * (60.0 * tau - 180.0 * t2 + 120.0 * t3) / (duration * duration)
 
 
-@njit
+@njit(inline="always")
 def desired(kind, t, params, qd, qd_dot, qd_ddot):
     """Write q_d(t), q̇_d(t), q̈_d(t) into the three (n,) arrays (the family's one switch).
 

@@ -25,7 +25,7 @@ from aofstsm._jit import njit
 from aofstsm.controllers.super_twisting import K1, K1_BAR, K2_BAR, N_GAIN, sig
 
 
-@njit
+@njit(inline="always")
 def fonftsm_step(
     i, edot, qdd_d, d_int1, d_der1, d_int2, d_der2, qddot_prev, tau_prev, gains, k2_hat, mu, rho, h
 ):

@@ -14,6 +14,13 @@ the start of the step:
 
 No Python runs per step and nothing is allocated per step: every buffer is allocated once per
 run inside the ``prange`` body, so a batch needs no per-run memory beyond the threads' runs.
+
+Every part this loop calls per step (the family switches and what they call: memory, plant and
+RK4, differentiator, controller, trajectory, noise, metrics) is ``@njit(inline="always")``, so
+Numba inlines it into this loop's IR. Measured (issue 5, 2-core x86-64): a call between
+separately compiled functions passes every array as a struct with its reference count, and
+inlining took RK4 from 560 to 250 ns per step and the whole step (SOE memory, OF + noise) from
+1.25 to 0.95 µs, with bit-identical results; the price is a longer cold compile.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from aofstsm import metrics
 from aofstsm._jit import njit, njit_parallel
 from aofstsm.controllers.fonftsm import fonftsm_step
 from aofstsm.controllers.super_twisting import FONFTSM, K2, controller_step, sig
-from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
+from aofstsm.fractional.gl import WINDOW, buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import plant_work_length, rk4_step
 from aofstsm.noise import seed_state, standard_normal
@@ -48,6 +55,7 @@ def simulate_run(
     observer_params,
     initial_state,
     trajectory_params,
+    memory_coeffs,
     out_metrics,
     out_status,
     out_t_stop,
@@ -58,8 +66,10 @@ def simulate_run(
     Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
     (B, len(RUN_INT_NAMES)), ``joint_gains`` (B, n, N_JOINT_GAINS), ``observer_params``
     (B, n, 4), ``initial_state`` (B, n, 2), ``trajectory_params`` (B, n, K) (layout in
-    :mod:`aofstsm.trajectories`); outputs ``out_metrics`` (B, n, N_METRICS),
-    ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended), ``out_timeseries``
+    :mod:`aofstsm.trajectories`), ``memory_coeffs`` (B, C) (the memory kind's per-run
+    coefficients, see ``layout``; C = 2 M for "soe", 0 otherwise); outputs ``out_metrics``
+    (B, n, N_METRICS), ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended),
+    ``out_timeseries``
     (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off.
     """
     n = initial_state.shape[1]
@@ -91,6 +101,8 @@ def simulate_run(
     rho = run_params[r, L.R_RHO]
     mu = run_params[r, L.R_MU]
     window_length = run_ints[r, L.I_WINDOW]
+    n_exact = run_ints[r, L.I_SOE_EXACT]
+    coef = memory_coeffs[r]
     noise_hold = run_ints[r, L.I_NOISE_HOLD]
 
     # Per-run buffers, allocated once (never per step).
@@ -143,11 +155,14 @@ def simulate_run(
         red_c[i, 0] = c0
         red_c[i, 1] = c1
         red_c[i, 2] = c2
-    hist = np.zeros((n, buffer_length(memory_kind, n_steps, window_length)))
-    hist2 = np.zeros((n2, buffer_length(memory_kind, n_steps, window_length) if fonftsm else 0))
-    n_weights = weights_length(memory_kind, n_steps, window_length)
+    n_terms = coef.shape[0] // 2
+    hist_length = buffer_length(memory_kind, n_steps, window_length, n_exact, n_terms)
+    hist = np.zeros((n, hist_length))
+    hist2 = np.zeros((n2, hist_length if fonftsm else 0))
+    n_weights = weights_length(memory_kind, n_steps, window_length, n_exact)
     w_int = gl_weights(beta - 1.0, n_weights)
-    w_der = gl_weights(beta, n_weights if memory_kind != 0 else 0)
+    # Only the window needs D^β's own weights; full and SOE memory use the identity.
+    w_der = gl_weights(beta, n_weights if memory_kind == WINDOW else 0)
     scale_int = h ** (1.0 - beta)
     scale_der = h ** (-beta)
     kq = np.empty((4, n))
@@ -206,7 +221,19 @@ def simulate_run(
                 x2[i] -= x2_first[i]
         # 4. D^{β−1} x_k and D^β x_k.
         memory_step(
-            memory_kind, k, x, hist, w_int, w_der, scale_int, scale_der, h, prev_int, d_int, d_der
+            memory_kind,
+            k,
+            x,
+            hist,
+            w_int,
+            w_der,
+            coef,
+            scale_int,
+            scale_der,
+            h,
+            prev_int,
+            d_int,
+            d_der,
         )
         if fonftsm:
             memory_step(
@@ -216,6 +243,7 @@ def simulate_run(
                 hist2,
                 w_int,
                 w_der,
+                coef,
                 scale_int,
                 scale_der,
                 h,
@@ -326,6 +354,7 @@ def run_batch(
     observer_params,
     initial_state,
     trajectory_params,
+    memory_coeffs,
     out_metrics,
     out_status,
     out_t_stop,
@@ -345,6 +374,7 @@ def run_batch(
             observer_params,
             initial_state,
             trajectory_params,
+            memory_coeffs,
             out_metrics,
             out_status,
             out_t_stop,
