@@ -27,19 +27,6 @@ from aofstsm.trajectories import TRAJECTORY_JOINTS, TRAJECTORY_KINDS
 PerJoint = float | Sequence[float]
 
 
-#: Fields that take a scalar (broadcast) or one value per joint.
-PER_JOINT_FIELDS = (
-    "plant.q0",
-    "plant.qdot0",
-    "controller.k1_bar",
-    "controller.k2_bar",
-    "controller.k1",
-    "controller.k2",
-    "controller.N",
-    "observer.L",
-)
-
-
 class ConfigError(ValueError):
     """A config value outside what the engine accepts; names the field, value and rule."""
 

@@ -19,26 +19,16 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from aofstsm import dataset
-from aofstsm.config import PER_JOINT_FIELDS, _per_joint, flatten
 from aofstsm.kernels.layout import SIGNAL_NAMES
 from aofstsm.result import Result
 
 
 def summary_row(result: Result, run_id: int) -> dict:
-    """One flat row: config fields (per-joint ones as ``key.j1``, ``key.j2`` ... so every column
-    has one type whether a run gave a scalar or a list), then status and metrics."""
+    """One flat row: the config's fields as the Parquet dataset names and types them
+    (:func:`aofstsm.dataset.param_columns`: per-joint ``controller.N[0]`` ..., plus
+    ``controller.N`` when all joints share a value), then status and metrics."""
     row = {"run_id": run_id}
-    n = result.metrics.shape[0]
-    for key, value in flatten(result.config).items():
-        if key in PER_JOINT_FIELDS:
-            for j, v in enumerate(_per_joint(key, value, n)):
-                row[f"{key}.j{j + 1}"] = v
-        elif isinstance(value, list):
-            row[key] = str(value)
-        elif value is None:
-            row[key] = float("nan")
-        else:
-            row[key] = value
+    row.update({name: value for name, (_, value) in dataset.param_columns(result.config).items()})
     row.update(result.summary())
     row["wall_time"] = result.wall_time
     return row
