@@ -76,6 +76,17 @@ def rk4_step(kind, p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
     ``kq``, ``kv`` are (4, n) stage slopes; ``qs``, ``vs`` (n,) stage states; ``M`` (n, n)
     and ``work`` (:func:`plant_work_length`,) scratch.
     """
+    # The kind is tested once per step, and each branch inlines _rk4 with a constant kind, so
+    # the closed-form plant's stages carry no call into the (large, not inlined) serial plant:
+    # that call alone cost about 5 % of an SOE step (benchmarks/README.md).
+    if kind == SERIAL:
+        _rk4(SERIAL, p, q, qdot, tau, h, kq, kv, qs, vs, M, work)
+    else:
+        _rk4(TWO_LINK, p, q, qdot, tau, h, kq, kv, qs, vs, M, work)
+
+
+@njit(inline="always")
+def _rk4(kind, p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
     n = q.shape[0]
     for stage in range(4):
         if stage == 0:
