@@ -105,10 +105,11 @@ def run_study_job(name: str, overrides, output_dir, out=print):
     from aofstsm.engine import ensure_compiled
     from aofstsm.study import run_study
 
+    start = time.perf_counter()
+    # Every run is validated (simulate_batch) before the kernel is compiled or a file written.
+    outcome = run_study(name, overrides, output_dir, log=out)
     info = ensure_compiled()
     out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
-    start = time.perf_counter()
-    outcome = run_study(name, overrides, output_dir, log=out)
     table = outcome.table
     out(
         f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "

@@ -333,23 +333,6 @@ def to_dict(config) -> dict:
     return conv(config)
 
 
-def flatten(config) -> dict:
-    """Flat ``{"controller.beta": 0.99, ...}`` view of a config (lists kept as lists)."""
-    out = {}
-
-    def walk(v, prefix):
-        if is_dataclass(v):
-            for f in fields(v):
-                walk(getattr(v, f.name), f"{prefix}{f.name}.")
-        elif isinstance(v, tuple):
-            out[prefix[:-1]] = [to_dict(x) if is_dataclass(x) else x for x in v]
-        else:
-            out[prefix[:-1]] = v
-
-    walk(config, "")
-    return out
-
-
 # --------------------------------------------------------------------------------------------
 # Validation (SPEC §7)
 # --------------------------------------------------------------------------------------------

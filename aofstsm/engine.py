@@ -333,8 +333,9 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
                 if threads is None:
-                    # prange spreads runs, not steps: a lone run on several threads only pays
-                    # for the idle ones (about 1.5x slower on 2 cores, benchmarks/README.md).
+                    # prange spreads runs, not steps: a lone run gains nothing from more
+                    # threads (the batch table of benchmarks/README.md, 1 run: efficiency 0.5),
+                    # so it does not wake the thread pool.
                     numba.set_num_threads(1 if len(chunk) == 1 else previous_threads)
                 start = time.perf_counter()
                 args = kernel_args([configs[i] for i in chunk])

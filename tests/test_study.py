@@ -132,3 +132,15 @@ def test_claim1_verdict_follows_the_numbers():
     assert fails == "does not hold"
     partly, _ = claim1(_fig2_table({0.1: (2, 0.5, 2), 0.5: (2, 2, 2), 0.99: (1, 1, 1)}))
     assert partly.startswith("holds only overall")
+
+
+def test_study_script_refuses_bad_values_before_writing(tmp_path, capsys, monkeypatch):
+    from aofstsm import engine
+    from aofstsm.study.runner import main
+
+    monkeypatch.setattr(engine, "ensure_compiled", lambda: pytest.fail("compiled a bad study"))
+    with pytest.raises(SystemExit) as info:
+        main("fig2_beta", ["--out", str(tmp_path / "out"), "T=-1"])
+    assert info.value.code == 2
+    assert "T = -1.0 is not allowed" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -214,6 +214,13 @@ def main(name: str, argv=None, default_output: str | Path | None = None) -> Stud
     )
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for every run, e.g. T=2")
     args = parser.parse_args(argv)
-    from aofstsm.cli import run_study_job
+    import sys
 
-    return run_study_job(name, args.overrides, args.out)
+    from aofstsm.cli import run_study_job
+    from aofstsm.config import ConfigError
+
+    try:
+        return run_study_job(name, args.overrides, args.out)
+    except ConfigError as err:  # refused before any run or write, like the CLI (exit 2)
+        print(f"{parser.prog}: invalid config: {err}", file=sys.stderr)
+        sys.exit(2)
