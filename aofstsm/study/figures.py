@@ -1,133 +1,375 @@
-"""Figures styled like the paper's: one panel per joint, labelled axes with units, legends."""
+"""Study figures styled like the paper's (one panel per joint, units, zooms), drawn with the
+project's one style map (:func:`aofstsm.plotting.series_style`): a controller has one colour
+and a feedback one line style in every figure of every study; noisy runs are a lighter shade.
+
+Each figure kind has a ``*_figure`` function that returns the :class:`~matplotlib.figure.Figure`
+(tests look at it) and a wrapper of the name the presets use (``figures: [position, ...]`` in
+``conf/experiment/``) that writes it as PNG and vector PDF. Diverged runs end in a stop marker
+and say "diverged at t = … s" in the legend; y-limits come from the runs that did not diverge.
+Legends sit below the panels, never over the data.
+"""
 
 from __future__ import annotations
 
+from collections import defaultdict
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-_UNITS = {"q": "rad", "e": "rad", "tau": "N·m"}
+from aofstsm.plotting import (
+    Series,
+    axis_label,
+    config_style_key,
+    legend_below,
+    mark_stop,
+    new_figure,
+    paper_style,
+    save_figure,
+    series_style,
+    ylim_from,
+)
 
 
 def _save(fig, path: Path) -> list[Path]:
+    return save_figure(fig, path)
+
+
+def study_series(runs, results) -> list[Series]:
+    """The runs of a study as :class:`~aofstsm.plotting.Series`, labelled by the study.
+
+    Runs that share controller × feedback × noise in one figure (Fig. 2's β values) keep the
+    colour and dash and get darker shades, in run order.
+    """
+    from aofstsm.kernels.layout import SIGNAL_NAMES
+
+    keys = [config_style_key(r.config) for r in runs]
+    counts = defaultdict(int)
+    for k in keys:
+        counts[k] += 1
+    seen = defaultdict(int)
     out = []
-    for ext in ("png", "pdf"):
-        target = path.with_suffix(f".{ext}")
-        tmp = target.with_name(f".{target.name}.tmp")
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", format=ext)
-        tmp.replace(target)
-        out.append(target)
-    plt.close(fig)
+    for run, res, key in zip(runs, results, keys, strict=True):
+        s = Series(
+            run.label,
+            *key,
+            res.status,
+            float(res.t_stop),
+            np.asarray(res.t),
+            {name: res.timeseries[:, :, i] for i, name in enumerate(SIGNAL_NAMES)},
+        )
+        if counts[key] > 1:
+            s.shade = seen[key] / counts[key]
+            seen[key] += 1
+        out.append(s)
     return out
 
 
-def _limit_to_ok_runs(ax, results, arrays):
-    """Set y-limits from the runs that did not diverge, so a blown-up run hides no other."""
-    ok = [a[np.isfinite(a)] for r, a in zip(results, arrays, strict=True) if r.status == "ok"]
-    ok = [a for a in ok if a.size]
-    if ok and len(ok) < len(arrays):
-        values = np.concatenate(ok)
-        lo, hi = values.min(), values.max()
-        pad = 0.1 * (hi - lo + 1e-12)
-        ax.set_ylim(lo - pad, hi + pad)
+def _style(s: Series):
+    return s.style
 
 
-def _joint_axes(n_joints, title):
-    fig, axes = plt.subplots(n_joints, 1, figsize=(8, 2.6 * n_joints), sharex=True, squeeze=False)
-    fig.suptitle(title)
-    return fig, axes[:, 0]
+def _plot(ax, s: Series, t, y, **extra):
+    from aofstsm.plotting import diverged_label
+
+    ax.plot(t, y, label=diverged_label(s.label, s.status, s.t_stop), **{**_style(s), **extra})
+
+
+def _finish_panel(ax, series, arrays, times=None):
+    """y-limits from the runs that did not diverge, then the stop markers."""
+    ok = [a for s, a in zip(series, arrays, strict=True) if s.status == "ok"]
+    if ok and len(ok) < len(series):
+        ylim_from(ax, ok)
+    for i, (s, a) in enumerate(zip(series, arrays, strict=True)):
+        if s.status == "diverged":
+            t = s.t if times is None else times[i]
+            mark_stop(ax, t, a, s.t_stop, _style(s))
+
+
+def _n_joints(results):
+    return results[0].metrics.shape[0]
+
+
+def _columns_title(axes, titles):
+    for ax, title in zip(axes[0], titles, strict=True):
+        ax.set_title(title)
+
+
+# --------------------------------------------------------------------------------------------
+# Position (paper Figs. 3 and 6)
+# --------------------------------------------------------------------------------------------
+
+
+def position_figure(runs, results, title: str):
+    """Desired vs actual positions per joint; with noise, also q̂ − q (what the controller
+    sees of the noise: the noise itself in SF, the differentiator's error in OF)."""
+    series = study_series(runs, results)
+    n = _n_joints(results)
+    noisy = any(s.noisy for s in series)
+    with paper_style():
+        fig, axes = new_figure(n, 2 if noisy else 1, width="two", sharex=True)
+        for j in range(n):
+            ax = axes[j, 0]
+            first = series[0]
+            ax.plot(
+                first.t,
+                first.signals["q_d"][:, j],
+                color="k",
+                lw=0.8,
+                linestyle=(0, (1.0, 1.2)),
+                label="desired $q_d$",
+                zorder=4,
+            )
+            for s in series:
+                _plot(ax, s, s.t, s.signals["q"][:, j])
+            _finish_panel(ax, series, [s.signals["q"][:, j] for s in series])
+            ax.set_ylabel(f"$q_{j + 1}$ [rad]")
+            if noisy:
+                ax = axes[j, 1]
+                arrays = [s.signals["q_hat"][:, j] - s.signals["q"][:, j] for s in series]
+                for s, a in zip(series, arrays, strict=True):
+                    _plot(ax, s, s.t, a)
+                _finish_panel(ax, series, arrays)
+                ax.set_ylabel(f"$\\hat q_{j + 1} - q_{j + 1}$ [rad]")
+        _columns_title(
+            axes, ["position"] + (["estimate error (noise as the controller sees it)"] * noisy)
+        )
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]")
+        fig.suptitle(title)
+        legend_below(fig, axes)
+    return fig
 
 
 def position(runs, results, path: Path, title: str) -> list[Path]:
     """Desired vs actual joint positions (paper Figs. 3 and 6)."""
-    n = results[0].metrics.shape[0]
-    fig, axes = _joint_axes(n, title)
-    first = results[0]
-    for j, ax in enumerate(axes):
-        ax.plot(first.t, first.signal("q_d")[:, j], "k--", lw=1.5, label="desired $q_d$")
-        for run, res in zip(runs, results, strict=True):
-            ax.plot(res.t, res.signal("q")[:, j], lw=1.0, label=run.label)
-        _limit_to_ok_runs(ax, results, [r.signal("q")[:, j] for r in results])
-        ax.set_ylabel(f"$q_{j + 1}$ [rad]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=2)
-    axes[-1].set_xlabel("time [s]")
-    return _save(fig, path)
+    return _save(position_figure(runs, results, title), path)
+
+
+# --------------------------------------------------------------------------------------------
+# Tracking error (Figs. 2, 4, 7)
+# --------------------------------------------------------------------------------------------
+
+
+def _sf_of_pairs(series):
+    """(SF, OF) pairs of one controller and noise setting, for the OF − SF panel."""
+    by_key = {(s.controller, s.noisy, s.feedback): s for s in series}
+    pairs = []
+    for s in series:
+        if s.feedback == "state" and (s.controller, s.noisy, "output") in by_key:
+            pairs.append((s, by_key[(s.controller, s.noisy, "output")]))
+    return pairs
+
+
+def error_figure(runs, results, title: str, transient: float = 1.0, difference: bool = False):
+    """Tracking error per joint: the whole run, a zoom on t ≥ transient, and OF − SF.
+
+    ``difference=True`` (Fig. 2) replaces the zoom by each run's error minus the last run's,
+    since the β effect is far smaller than the error itself.
+    """
+    series = study_series(runs, results)
+    n = _n_joints(results)
+    pairs = [] if difference else _sf_of_pairs(series)
+    ncols = 2 + (1 if pairs else 0)
+    titles = ["tracking error", f"zoom, t ≥ {transient:g} s"]
+    if difference:
+        titles[1] = f"difference to {series[-1].label}, t ≥ {transient:g} s"
+    if pairs:
+        titles.append(f"OF − SF, t ≥ {transient:g} s")
+    with paper_style():
+        fig, axes = new_figure(n, ncols, width="two", sharex="col")
+        for j in range(n):
+            full, second = axes[j, 0], axes[j, 1]
+            arrays = [s.signals["e"][:, j] for s in series]
+            for s, e in zip(series, arrays, strict=True):
+                _plot(full, s, s.t, e)
+            _finish_panel(full, series, arrays)
+            full.set_ylabel(f"$e_{j + 1}$ [rad]")
+            after = [s.t >= transient for s in series]
+            if difference:
+                ref = series[-1]
+                diffs, shown, times = [], [], []
+                for s, keep in zip(series[:-1], after[:-1], strict=True):
+                    d = (s.signals["e"][:, j] - ref.signals["e"][:, j])[keep]
+                    _plot(second, s, s.t[keep], d)
+                    diffs.append(d)
+                    shown.append(s)
+                    times.append(s.t[keep])
+                _finish_panel(second, shown, diffs, times)
+                second.axhline(0.0, color="k", lw=0.5, zorder=1)
+                second.set_ylabel(f"$\\Delta e_{j + 1}$ [rad]")
+            else:
+                zoomed = [e[keep] for e, keep in zip(arrays, after, strict=True)]
+                for s, z, keep in zip(series, zoomed, after, strict=True):
+                    _plot(second, s, s.t[keep], z)
+                _finish_panel(
+                    second, series, zoomed, [s.t[k] for s, k in zip(series, after, strict=True)]
+                )
+                second.set_ylabel(f"$e_{j + 1}$ [rad]")
+            if pairs:
+                ax = axes[j, 2]
+                diffs, shown, times = [], [], []
+                for sf, of in pairs:
+                    keep = sf.t >= transient
+                    d = (of.signals["e"][:, j] - sf.signals["e"][:, j])[keep]
+                    # The difference inherits OF's status (SF never diverges alone here).
+                    ax.plot(sf.t[keep], d, label=f"{of.label} − {sf.label}", **_style(of))
+                    diffs.append(d)
+                    shown.append(of)
+                    times.append(sf.t[keep])
+                _finish_panel(ax, shown, diffs, times)
+                ax.axhline(0.0, color="k", lw=0.5, zorder=1)
+                ax.set_ylabel(f"$e_{j + 1}^{{OF}} - e_{j + 1}^{{SF}}$ [rad]")
+        _columns_title(axes, titles)
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]")
+        fig.suptitle(title)
+        legend_below(fig, axes)
+    return fig
 
 
 def tracking_error(runs, results, path: Path, title: str, transient: float = 1.0) -> list[Path]:
-    """Tracking error per joint (Figs. 2, 4, 7): the whole run, and a zoom on t ≥ transient."""
-    return _error_figure(runs, results, path, title, transient, difference=False)
+    """Tracking error per joint (Figs. 4, 7): whole run, zoom on t ≥ transient, OF − SF."""
+    return _save(error_figure(runs, results, title, transient, difference=False), path)
 
 
 def tracking_error_difference(
     runs, results, path: Path, title: str, transient: float = 1.0
 ) -> list[Path]:
-    """Tracking error per joint, and each run's error minus the last run's (Fig. 2's β effect
-    is far smaller than the error itself, so the second panel shows the differences)."""
-    return _error_figure(runs, results, path, title, transient, difference=True)
+    """Tracking error per joint, and each run's error minus the last run's (Fig. 2)."""
+    return _save(error_figure(runs, results, title, transient, difference=True), path)
 
 
-def _error_figure(runs, results, path, title, transient, difference):
-    n = results[0].metrics.shape[0]
-    fig, grid = plt.subplots(n, 2, figsize=(12, 2.6 * n), sharex="col", squeeze=False)
-    fig.suptitle(title)
-    reference = results[-1]
-    for j in range(n):
-        full, second = grid[j]
-        for run, res in zip(runs, results, strict=True):
-            e = res.signal("e")[:, j]
-            full.plot(res.t, e, lw=1.0, label=run.label)
-            after = res.t >= transient
-            if difference:
-                if res is not reference:
-                    diff = e - reference.signal("e")[:, j]
-                    second.plot(
-                        res.t[after], diff[after], lw=0.9, label=f"{run.label} − {runs[-1].label}"
-                    )
-            else:
-                second.plot(res.t[after], e[after], lw=0.9, label=run.label)
-        _limit_to_ok_runs(full, results, [r.signal("e")[:, j] for r in results])
-        full.set_ylabel(f"$e_{j + 1}$ [rad]")
-        second.set_ylabel(f"$\\Delta e_{j + 1}$ [rad]" if difference else f"$e_{j + 1}$ [rad]")
-        second.set_title(
-            f"difference, t ≥ {transient:g} s" if difference else f"zoom, t ≥ {transient:g} s",
-            fontsize=9,
-        )
-        for ax in (full, second):
-            ax.grid(alpha=0.3)
-    grid[0, 0].legend(loc="lower right", fontsize=8)
-    grid[0, 1].legend(loc="upper right", fontsize=7)
-    for ax in grid[-1]:
-        ax.set_xlabel("time [s]")
-    fig.tight_layout()
-    return _save(fig, path)
+# --------------------------------------------------------------------------------------------
+# Torque (Figs. 5 and 8)
+# --------------------------------------------------------------------------------------------
+
+
+def zoom_window(t_end: float, transient: float = 1.0, width: float = 0.2) -> tuple[float, float]:
+    """A short window in the middle of the steady part, where the chattering band shows."""
+    width = min(width, max(t_end - transient, 0.0) / 2 or t_end / 4)
+    mid = transient + 0.5 * (t_end - transient) if t_end > transient else 0.5 * t_end
+    return (mid - width / 2, mid + width / 2)
+
+
+def torque_figure(runs, results, title: str, transient: float = 1.0):
+    """Torques per joint, one pair of columns per controller (its own scale): the whole run
+    (view clipped to the central 99 % of its samples, so an initial kick does not flatten the
+    rest) and a zoom on a short window that shows the chattering band."""
+    series = study_series(runs, results)
+    n = _n_joints(results)
+    controllers = list(dict.fromkeys(s.controller for s in series))
+    t_end = max(float(s.t[-1]) for s in series)
+    window = zoom_window(t_end, transient)
+    titles = []
+    for c in controllers:
+        name = {"aofstsm": "AOFSTSM", "ofstsm": "OFSTSM", "fonftsm": "FONFTSM"}.get(c, c)
+        titles += [name, f"{name}, zoom {window[0]:.2f}–{window[1]:.2f} s"]
+    with paper_style():
+        fig, axes = new_figure(n, 2 * len(controllers), width="two", row_height=1.3)
+        for j in range(n):
+            for c, controller in enumerate(controllers):
+                mine = [s for s in series if s.controller == controller]
+                full, zoom = axes[j, 2 * c], axes[j, 2 * c + 1]
+                arrays = [s.signals["tau"][:, j] for s in mine]
+                for s, a in zip(mine, arrays, strict=True):
+                    _plot(full, s, s.t, a)
+                values = np.concatenate(
+                    [
+                        a[np.isfinite(a)]
+                        for s, a in zip(mine, arrays, strict=True)
+                        if s.status == "ok"
+                    ]
+                    or [a[np.isfinite(a)] for a in arrays]
+                )
+                if values.size:
+                    lo, hi = np.percentile(values, [0.5, 99.5])
+                    pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-9)
+                    full.set_ylim(lo - pad, hi + pad)
+                for s, a in zip(mine, arrays, strict=True):
+                    if s.status == "diverged":
+                        mark_stop(full, s.t, a, s.t_stop, _style(s))
+                zoomed, times = [], []
+                for s, a in zip(mine, arrays, strict=True):
+                    keep = (s.t >= window[0]) & (s.t <= window[1])
+                    _plot(zoom, s, s.t[keep], a[keep])
+                    zoomed.append(a[keep])
+                    times.append(s.t[keep])
+                ok = [z for s, z in zip(mine, zoomed, strict=True) if s.status == "ok"]
+                ylim_from(zoom, ok or zoomed)
+                zoom.set_xlim(*window)
+                if c == 0:
+                    full.set_ylabel(f"$\\tau_{j + 1}$ [N·m]")
+        _columns_title(axes, titles)
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]")
+        fig.suptitle(title)
+        legend_below(fig, axes)
+    return fig
 
 
 def torque(runs, results, path: Path, title: str) -> list[Path]:
-    """Control torques per joint (Figs. 5 and 8), one row per joint and run."""
-    n = results[0].metrics.shape[0]
-    fig, axes = _joint_axes(n, title)
-    for j, ax in enumerate(axes):
-        # Drawn last-to-first so the proposed method's torque stays visible on top.
-        for run, res in reversed(list(zip(runs, results, strict=True))):
-            ax.plot(res.t, res.signal("tau")[:, j], lw=0.7, label=run.label)
-        tau_all = np.concatenate([r.signal("tau")[:, j] for r in results])
-        finite = tau_all[np.isfinite(tau_all)]
-        if finite.size:
-            # Clip the view to the bulk so one run's initial spike does not hide the others.
-            lo, hi = np.percentile(finite, [0.5, 99.5])
-            pad = 0.1 * (hi - lo + 1e-12)
-            ax.set_ylim(lo - pad, hi + pad)
-        ax.set_ylabel(f"$\\tau_{j + 1}$ [N·m]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=2)
-    axes[-1].set_xlabel("time [s]")
-    return _save(fig, path)
+    """Control torques per joint (Figs. 5 and 8): own scale per controller, chattering zoom."""
+    return _save(torque_figure(runs, results, title), path)
+
+
+# --------------------------------------------------------------------------------------------
+# Robustness (metric vs level)
+# --------------------------------------------------------------------------------------------
+
+
+def robustness_figure(
+    table, axes_spec: dict, title: str, metrics=("rmse_after_j1", "rmse_after_j2", "chattering")
+):
+    """Metric-vs-level curves per case, one column per axis and one row per metric; a level
+    at which a case diverged is a stop marker on the panel's top edge."""
+    axis_names = list(axes_spec)
+    with paper_style():
+        fig, grid = new_figure(len(metrics), len(axis_names), width="two", row_height=1.6)
+        for c, axis in enumerate(axis_names):
+            part = table[table["axis"] == axis]
+            for r, metric in enumerate(metrics):
+                ax = grid[r, c]
+                lost_levels = []
+                for case, rows in part.groupby("case", sort=False):
+                    rows = rows.sort_values("level")
+                    first = rows.iloc[0]
+                    style = series_style(
+                        first["controller"],
+                        "state" if first["feedback"] == "SF" else "output",
+                    )
+                    ok = rows["status"] == "ok"
+                    div = rows["level"][~ok].tolist()
+                    label = case + (
+                        "" if not div else "; diverged at level " + ", ".join(f"{v:g}" for v in div)
+                    )
+                    ax.plot(
+                        rows["level"][ok], rows[metric][ok], marker="o", ms=3, label=label, **style
+                    )
+                    lost_levels.append((div, style))
+                ax.set_yscale("log")
+                lo, hi = ax.get_ylim()
+                for div, style in lost_levels:
+                    if div:
+                        ax.plot(
+                            div,
+                            [hi] * len(div),
+                            linestyle="none",
+                            color=style["color"],
+                            clip_on=False,
+                            zorder=5,
+                            gid="diverged",
+                            marker="X",
+                            markersize=6.0,
+                            markeredgecolor="k",
+                            markeredgewidth=0.5,
+                        )
+                ax.set_ylim(lo, hi)
+                ax.set_xlabel(axes_spec[axis].get("label", axis))
+                ax.set_ylabel(axis_label(metric))
+                ax.grid(alpha=0.3, which="both")
+        fig.suptitle(title)
+        legend_below(fig, grid)
+    return fig
 
 
 def robustness(
@@ -137,28 +379,5 @@ def robustness(
     title: str,
     metrics=("rmse_after_j1", "rmse_after_j2", "chattering"),
 ) -> list[Path]:
-    """Metric-vs-level curves per case, one column per axis and one row per metric."""
-    axis_names = list(axes_spec)
-    fig, grid = plt.subplots(
-        len(metrics),
-        len(axis_names),
-        figsize=(5 * len(axis_names), 3 * len(metrics)),
-        squeeze=False,
-    )
-    fig.suptitle(title)
-    for c, axis in enumerate(axis_names):
-        part = table[table["axis"] == axis]
-        for r, metric in enumerate(metrics):
-            ax = grid[r, c]
-            for case, rows in part.groupby("case", sort=False):
-                rows = rows.sort_values("level")
-                ok = rows["status"] == "ok"
-                lost = "" if ok.all() else f" ({(~ok).sum()} diverged, not drawn)"
-                ax.plot(rows["level"][ok], rows[metric][ok], "o-", label=case + lost)
-            ax.set_yscale("log")
-            ax.set_xlabel(axes_spec[axis].get("label", axis))
-            ax.set_ylabel(metric.replace("_", " ") + (" [rad]" if "rmse" in metric else " [N·m/s]"))
-            ax.grid(alpha=0.3, which="both")
-    grid[0, 0].legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path)
+    """Metric-vs-level curves per case (see :func:`robustness_figure`)."""
+    return _save(robustness_figure(table, axes_spec, title, metrics), path)

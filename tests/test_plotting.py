@@ -1,0 +1,342 @@
+"""Figures: the one style map, diverged-run markers, axis limits, legends, the plotters and the
+CLI. Built from synthetic results (no kernel), so these tests are fast."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.lines import Line2D
+
+from aofstsm import dataset, plotting
+from aofstsm.config import RunConfig
+from aofstsm.kernels.layout import N_SIGNALS, SIGNAL_NAMES
+from aofstsm.metrics import N_METRICS
+from aofstsm.result import BatchResult, Result
+from aofstsm.study import figures
+from aofstsm.study.definitions import StudyRun
+
+T = 2.0
+H = 1e-3
+
+
+def fake_result(controller="aofstsm", feedback="state", noise=0.0, t_stop=None, n=2, amp=1.0):
+    """A Result with smooth signals; ``t_stop`` makes it diverge there (blow-up, then NaN)."""
+    cfg = RunConfig().replace(
+        **{"controller.kind": controller, "observer.feedback": feedback, "noise.power": noise}
+    )
+    t = np.arange(int(T / H)) * H
+    ts = np.zeros((t.size, n, N_SIGNALS))
+    for j in range(n):
+        ts[:, j, SIGNAL_NAMES.index("q_d")] = np.sin(3 * t + j)
+        e = 1e-3 * amp * np.cos(5 * t) * np.exp(-t)
+        ts[:, j, SIGNAL_NAMES.index("e")] = e
+        ts[:, j, SIGNAL_NAMES.index("q")] = np.sin(3 * t + j) + e
+        ts[:, j, SIGNAL_NAMES.index("q_hat")] = ts[:, j, 0] + (1e-3 if noise else 0.0)
+        ts[:, j, SIGNAL_NAMES.index("tau")] = amp * (np.sin(7 * t) + 0.05 * np.sin(400 * t))
+    status = "ok"
+    if t_stop is not None:
+        status = "diverged"
+        k = int(t_stop / H)
+        ts[k - 5 : k] *= 1e6  # the blow-up just before detection
+        ts[k:] = np.nan
+    return Result(cfg, status, t_stop or T, np.zeros((n, N_METRICS)), t, ts)
+
+
+def study(cases):
+    """(runs, results) from (label, result) pairs."""
+    runs = [StudyRun(label, label, (), res.config) for label, res in cases]
+    return runs, [res for _, res in cases]
+
+
+def four_runs(fon_of_stop=0.713):
+    return study(
+        [
+            ("AOFSTSM (SF)", fake_result("aofstsm", "state")),
+            ("AOFSTSM (OF)", fake_result("aofstsm", "output")),
+            ("FONFTSM (SF)", fake_result("fonftsm", "state", amp=1000.0)),
+            ("FONFTSM (OF)", fake_result("fonftsm", "output", amp=1000.0, t_stop=fon_of_stop)),
+        ]
+    )
+
+
+def lines_by_label(fig):
+    """{legend label: (colour, dash pattern)} over every data line of a figure."""
+    out = {}
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            label = line.get_label()
+            if label.startswith("_") or line.get_gid() == "diverged":
+                continue
+            key = label.split("; diverged")[0]
+            out.setdefault(key, set()).add((line.get_color(), str(line.get_linestyle())))
+    return out
+
+
+def all_figures(runs, results):
+    return [
+        figures.position_figure(runs, results, "p"),
+        figures.error_figure(runs, results, "e"),
+        figures.torque_figure(runs, results, "tau"),
+    ]
+
+
+def test_one_colour_and_dash_per_label_in_every_figure():
+    runs, results = four_runs()
+    styles = {}
+    for fig in all_figures(runs, results):
+        for label, seen in lines_by_label(fig).items():
+            if " − " in label or label.startswith("desired"):
+                continue
+            assert len(seen) == 1, f"{label} drawn in {seen}"
+            styles.setdefault(label, set()).update(seen)
+    assert all(len(v) == 1 for v in styles.values()), styles
+    colours = {label: next(iter(v))[0] for label, v in styles.items()}
+    dashes = {label: next(iter(v))[1] for label, v in styles.items()}
+    # Colour follows the controller, dash follows the feedback.
+    assert colours["AOFSTSM (SF)"] == colours["AOFSTSM (OF)"] != colours["FONFTSM (SF)"]
+    assert dashes["AOFSTSM (SF)"] == dashes["FONFTSM (SF)"] != dashes["AOFSTSM (OF)"]
+    assert plotting.series_style("aofstsm", "state")["color"] == colours["AOFSTSM (SF)"]
+
+
+def test_twelve_puma_series_are_all_distinct():
+    cases = []
+    for controller in ("aofstsm", "fonftsm", "ofstsm"):
+        for feedback in ("state", "output"):
+            for noise in (0.0, 4e-8):
+                label = plotting.default_label(controller, feedback, noise > 0)
+                cases.append((label, fake_result(controller, feedback, noise, n=6)))
+    runs, results = study(cases)
+    fig = figures.torque_figure(runs, results, "puma")
+    styles = lines_by_label(fig)
+    assert len(styles) == 12
+    assert len({next(iter(v)) for v in styles.values()}) == 12
+    # One column pair per controller, each joint a row.
+    assert len(fig.axes) == 6 * 6
+    assert_legend_outside_panels(fig)
+
+
+def assert_legend_outside_panels(fig):
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    legends = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert legends, "no legend"
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not box.overlaps(ax.get_window_extent(renderer)), "legend over a panel"
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_diverged_run_is_marked_and_does_not_set_the_scale(index):
+    runs, results = four_runs()
+    fig = all_figures(runs, results)[index]
+    markers = [line for ax in fig.axes for line in ax.get_lines() if line.get_gid() == "diverged"]
+    assert markers, "no stop marker"
+    assert all(m.get_marker() == "X" for m in markers)
+    for m in markers:
+        lo, hi = m.axes.get_ylim()
+        assert lo <= m.get_ydata()[0] <= hi
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert any(t == "FONFTSM (OF); diverged at t = 0.713 s" for t in texts), texts
+    # The blow-up (1e6 × the signal) does not set any panel's scale.
+    for ax in fig.axes:
+        assert max(abs(v) for v in ax.get_ylim()) < 1e5
+    assert_legend_outside_panels(fig)
+
+
+def test_torque_has_own_scale_per_controller_and_a_chattering_zoom():
+    runs, results = four_runs(fon_of_stop=None)
+    fig = figures.torque_figure(runs, results, "tau")
+    assert len(fig.axes) == 2 * 4  # 2 joints × (full, zoom) × 2 controllers
+    titles = [ax.get_title() for ax in fig.axes]
+    aof_full = fig.axes[titles.index("AOFSTSM")]
+    fon_full = fig.axes[titles.index("FONFTSM")]
+    aof_span = np.ptp(aof_full.get_ylim())
+    # AOFSTSM's torque (amplitude ~1 N·m) is readable on its own panel: not at FONFTSM's scale.
+    assert aof_span < 5.0 < 1000.0 < np.ptp(fon_full.get_ylim())
+    zoom = fig.axes[titles.index(next(t for t in titles if t.startswith("AOFSTSM, zoom")))]
+    t0, t1 = figures.zoom_window(T - H)
+    assert zoom.get_xlim() == pytest.approx((t0, t1))
+    assert 0 < t1 - t0 <= 0.2 + 1e-12
+
+
+def test_error_figure_has_of_minus_sf_panel():
+    runs, results = four_runs(fon_of_stop=None)
+    fig = figures.error_figure(runs, results, "e")
+    assert len(fig.axes) == 2 * 3
+    diff_labels = {line.get_label() for line in fig.axes[2].get_lines()}
+    assert "AOFSTSM (OF) − AOFSTSM (SF)" in diff_labels
+    for ax in fig.axes:
+        assert ax.get_ylabel().endswith("[rad]") or ax.get_ylabel() == ""
+
+
+def test_noisy_position_figure_shows_what_the_noise_does():
+    runs, results = study(
+        [
+            ("AOFSTSM (SF)", fake_result(noise=4e-8)),
+            ("AOFSTSM (OF)", fake_result(feedback="output", noise=4e-8)),
+        ]
+    )
+    fig = figures.position_figure(runs, results, "noise")
+    assert len(fig.axes) == 4  # positions and q̂ − q per joint
+    clean = figures.position_figure(*study([("x", fake_result())]), "clean")
+    assert len(clean.axes) == 2
+
+
+def test_fig2_runs_of_one_kind_get_distinct_shades_of_one_hue():
+    runs, results = study([(f"β = {b}", fake_result()) for b in (0.1, 0.5, 0.99)])
+    fig = figures.error_figure(runs, results, "fig2", difference=True)
+    colours = [next(iter(v))[0] for k, v in lines_by_label(fig).items()]
+    assert len(set(colours)) == 3
+
+
+def test_robustness_marks_diverged_levels():
+    rows = []
+    for level in (0.0, 1.0, 10.0):
+        for case, ctl, fb in (("AOFSTSM (SF)", "aofstsm", "SF"), ("FONFTSM (SF)", "fonftsm", "SF")):
+            diverged = ctl == "fonftsm" and level == 10.0
+            rows.append(
+                {
+                    "axis": "noise",
+                    "case": case,
+                    "controller": ctl,
+                    "feedback": fb,
+                    "level": level,
+                    "status": "diverged" if diverged else "ok",
+                    "rmse_after_j1": np.nan if diverged else 1e-3 * (1 + level),
+                    "rmse_after_j2": 1e-3,
+                    "chattering": 10.0 * (1 + level),
+                }
+            )
+    fig = figures.robustness_figure(pd.DataFrame(rows), {"noise": {"label": "noise"}}, "r")
+    markers = [line for line in fig.axes[0].get_lines() if line.get_gid() == "diverged"]
+    assert markers and list(markers[0].get_xdata()) == [10.0]
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert "FONFTSM (SF); diverged at level 10" in texts
+
+
+# ------------------------------------------------------------------ timeseries() and its CLI
+
+
+def test_timeseries_of_a_result_and_a_batch():
+    fig = plotting.timeseries(fake_result(), signals=("q", "e", "tau"))
+    assert len(fig.axes) == 3 * 2
+    assert [ax.get_ylabel() for ax in fig.axes[::2]] == [
+        "$q$ [rad]",
+        "$e$ [rad]",
+        "$\\tau$ [N·m]",
+    ]
+    assert "desired $q_d$" in [line.get_label() for line in fig.axes[0].get_lines()]
+    batch = BatchResult([fake_result(), fake_result("fonftsm", t_stop=1.0)])
+    fig = plotting.timeseries(batch, signals=("tau",), joints=[1])
+    assert len(fig.axes) == 1
+    assert any(line.get_gid() == "diverged" for line in fig.axes[0].get_lines())
+    with pytest.raises(ValueError, match="signals: 'torque' is not allowed"):
+        plotting.timeseries(fake_result(), signals=("torque",))
+    with pytest.raises(TypeError, match="source = int is not allowed"):
+        plotting.timeseries(3)
+
+
+@pytest.fixture
+def sweep_dir(tmp_path):
+    writer = dataset.DatasetWriter(tmp_path)
+    results = [fake_result(), fake_result("fonftsm", "output", t_stop=1.5)]
+    for job, res in enumerate(results):
+        writer.add(
+            dataset.Record(
+                job,
+                dataset.run_id(res.config),
+                [f"controller={res.config.controller.kind}"],
+                res.config,
+                res,
+                finished_at=float(job),
+            )
+        )
+    writer.close()
+    return tmp_path
+
+
+def test_timeseries_of_a_sweep_directory(sweep_dir):
+    fig = plotting.timeseries(sweep_dir, signals=("e",), job=1)
+    labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert labels == ["FONFTSM (OF); diverged at t = 1.5 s"]
+    fig = plotting.timeseries(sweep_dir, signals=("q",))
+    labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert "job 0: controller=aofstsm" in labels
+    with pytest.raises(ValueError, match=r"job = \[7\] is not allowed"):
+        plotting.timeseries(sweep_dir, job=7)
+
+
+def test_plot_cli_writes_the_file(sweep_dir, tmp_path, capsys):
+    out = tmp_path / "f.png"
+    assert plotting.main([str(sweep_dir), "--job", "0", "-o", str(out)]) == 0
+    assert out.stat().st_size > 1000 and out.read_bytes()[:4] == b"\x89PNG"
+    assert plotting.main([str(sweep_dir), "--signals", "q,bogus", "-o", str(out)]) == 2
+    assert "signals: 'bogus' is not allowed" in capsys.readouterr().err
+    pdf = tmp_path / "f.pdf"
+    assert plotting.main([str(sweep_dir), "-o", str(pdf)]) == 0
+    assert pdf.read_bytes()[:4] == b"%PDF"
+
+
+# ------------------------------------------------------------------ metric_vs
+
+
+def test_metric_vs_shows_the_seed_spread_and_units():
+    rng = np.random.default_rng(0)
+    rows = [
+        {
+            "controller.beta": b,
+            "controller.nu": nu,
+            "seed": s,
+            "status": "ok",
+            "rmse_after": 1e-3 * (1 + b) * (1 + 0.1 * rng.standard_normal()),
+        }
+        for b in (0.1, 0.5, 0.99)
+        for nu in (0.6, 0.8)
+        for s in range(4)
+    ]
+    rows.append(
+        {
+            "controller.beta": 0.5,
+            "controller.nu": 0.8,
+            "seed": 9,
+            "status": "diverged",
+            "rmse_after": np.nan,
+        }
+    )
+    df = pd.DataFrame(rows)
+    fig = plotting.metric_vs(df, "rmse_after", x="controller.beta", by="controller.nu")
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "β"
+    assert ax.get_ylabel() == "rmse after [rad]"
+    bands = [c for c in ax.collections if c.get_gid() == "band"]
+    assert len(bands) == 2
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert "ν = 0.6 (mean, ± 1 sd; 4 runs/point)" in texts
+    assert any("1 diverged, not drawn" in t for t in texts)
+    # The line is the mean over seeds, not one seed.
+    line = ax.get_lines()[0]
+    expected = df[(df["controller.nu"] == 0.6)].groupby("controller.beta")["rmse_after"].mean()
+    assert np.allclose(line.get_ydata(), expected.to_numpy())
+    # by=None over both ν is a spread too (nothing averaged silently); one ν, one seed is not.
+    pooled = plotting.metric_vs(df[df["seed"] == 0], "rmse_after", by=None)
+    assert [c for c in pooled.axes[0].collections if c.get_gid() == "band"]
+    one = df[(df["seed"] == 0) & (df["controller.nu"] == 0.6)]
+    single = plotting.metric_vs(one, "rmse_after", by=None)
+    assert not [c for c in single.axes[0].collections if c.get_gid() == "band"]
+
+
+def test_axis_labels_have_units():
+    assert plotting.axis_label("chattering_j2") == "chattering, joint 2 [N·m/s]"
+    assert plotting.axis_label("observer.L") == "L [rad/s³]"
+    assert plotting.axis_label("controller.N[1]") == "N[1] [kg·m²]"
+
+
+def test_line_is_a_matplotlib_line():
+    # The stop marker is an ordinary Line2D with a gid, so tests and users can find it.
+    fig = plotting.timeseries(fake_result(t_stop=1.0), signals=("q",))
+    assert any(
+        isinstance(line, Line2D) and line.get_gid() == "diverged" for line in fig.axes[0].lines
+    )
