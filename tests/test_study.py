@@ -8,13 +8,16 @@ import pytest
 from aofstsm.results import load
 from aofstsm.study import expand_study, run_study
 from aofstsm.study import figures as fig_module
-from aofstsm.study.report import claim1, claim3
+from aofstsm.study.report import PICTURE_TOL, claim1, claim3, picture
 from aofstsm.study.runner import MD_COLUMNS, TABLE_METRICS, markdown_table
 
 PRESETS = [
     "fig2_beta",
     "figs3_5_clean",
     "figs6_8_noise",
+    "fig2_beta_matched",
+    "figs3_5_matched",
+    "figs6_8_matched",
     "robustness",
     "interpretations",
     "claim1_search",
@@ -79,12 +82,17 @@ def test_paper_study_writes_every_file(paper_run):
 def test_figures_have_one_panel_per_joint(paper_run):
     _, _, captured = paper_run
     assert len(captured["figs3_5_clean_position"]) == 2
-    assert len(captured["figs3_5_clean_torque"]) == 2
-    # Whole run + zoom (or β difference) per joint.
+    # Per joint: (whole run, chattering zoom) per controller, each on its own scale.
+    assert len(captured["figs3_5_clean_torque"]) == 2 * 2 * 2
+    # Whole run + β difference per joint; whole run + zoom + OF − SF per joint.
     assert len(captured["fig2_beta_tracking_error_difference"]) == 4
+    assert len(captured["figs3_5_clean_tracking_error"]) == 6
+    # Noisy runs: positions and q̂ − q per joint.
+    assert len(captured["figs6_8_noise_position"]) == 4
     for ax in captured["figs3_5_clean_position"]:
         assert ax.get_ylabel().endswith("[rad]")
-    labels = [t.get_text() for t in captured["figs3_5_clean_position"][0].get_legend().get_texts()]
+    (legend,) = captured["figs3_5_clean_position"][0].figure.legends
+    labels = [t.get_text() for t in legend.get_texts()]
     assert "desired $q_d$" in labels and "FONFTSM (SF)" in labels
 
 
@@ -144,3 +152,54 @@ def test_study_script_refuses_bad_values_before_writing(tmp_path, capsys, monkey
     assert info.value.code == 2
     assert "T = -1.0 is not allowed" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_report_puts_as_printed_next_to_as_intended(paper_run):
+    out, outcome, captured = paper_run
+    report = (out / "REPORT.md").read_text()
+    assert "## As printed and as intended (Figs. 2–8)" in report
+    for group in ("Fig. 2", "Figs. 3–5", "Figs. 6–8"):
+        assert f"- {group}: the paper's picture is reproduced by **" in report
+    # The matched twins draw the same figures as the printed studies.
+    assert (
+        "figs3_5_matched_torque" in captured
+        and "fig2_beta_matched_tracking_error_difference" in (captured)
+    )
+    matched = outcome.table[outcome.table["experiment"] == "figs3_5_matched"]
+    assert set(matched["N"]) == {"(0.5, 5.0)"}
+
+
+def _clean_table(rmse_j2, fon_chatter):
+    rows = []
+    for exp in ("figs3_5_clean", "figs3_5_matched"):
+        for ctl, fb in (("aofstsm", "SF"), ("aofstsm", "OF"), ("fonftsm", "SF")):
+            rows.append(
+                {
+                    "experiment": exp,
+                    "label": f"{ctl} {fb}",
+                    "controller": ctl,
+                    "feedback": fb,
+                    "status": "ok",
+                    "rmse_after_j1": 1e-3,
+                    "rmse_after_j2": rmse_j2[exp] if ctl == "aofstsm" else 1e-3,
+                    "convergence_time_j1": 1.0,
+                    "convergence_time_j2": 1.0,
+                    "chattering": fon_chatter if ctl == "fonftsm" else 10.0,
+                    "peak_torque": 1.0,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_picture_verdict_follows_the_numbers():
+    table = _clean_table({"figs3_5_clean": 0.28, "figs3_5_matched": 6e-4}, fon_chatter=1e4)
+    result = picture(table, "figs3_5_clean", "figs3_5_matched")
+    assert not result["as printed"]["tracks"] and result["as intended"]["tracks"]
+    assert result["as intended"]["claim_holds"]
+    assert result["as printed"]["worst_rmse"] == 0.28 > PICTURE_TOL
+    calm = picture(
+        _clean_table({"figs3_5_clean": 1e-3, "figs3_5_matched": 1e-3}, 1.0),
+        "figs3_5_clean",
+        "figs3_5_matched",
+    )
+    assert not calm["as intended"]["claim_holds"]  # FONFTSM chatters less: no picture

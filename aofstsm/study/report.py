@@ -1,4 +1,4 @@
-"""The paper study's report: the metrics table and a verdict on each claim (SPEC §9).
+"""The paper study's report: the metrics table and a verdict on each claim (docs/model.md §9).
 
 Every number in the report is read from the study's tables; the prose around them only says
 which comparison each verdict makes.
@@ -26,14 +26,18 @@ def _rows(table, experiment):
     return table[table["experiment"] == experiment]
 
 
-def claim1(table: pd.DataFrame) -> tuple[str, list[str]]:
+def claim1(table: pd.DataFrame, experiment="fig2_beta") -> tuple[str, list[str]]:
     """β = 0.99 tracks better than 0.1 and 0.5 (Fig. 2)."""
-    t = _rows(table, "fig2_beta").set_index("beta")
+    t = _rows(table, experiment).set_index("beta")
     cols = ["rmse_after", "rmse_after_j1", "rmse_after_j2"]
     best = {c: t[c].idxmin() for c in cols}
+    setting = (
+        "As printed (SF, N = diag(0.1, 0.1), k̄1 = 0.1)"
+        if experiment == "fig2_beta"
+        else f"`{experiment}` (SF)"
+    )
     lines = [
-        "- As printed (SF, N = diag(0.1, 0.1), k̄1 = 0.1), RMSE after 1 s overall / joint 1 /"
-        " joint 2: "
+        f"- {setting}, RMSE after 1 s overall / joint 1 / joint 2: "
         + "; ".join(
             f"β = {b}: {_fmt(t.loc[b, 'rmse_after'])} / {_fmt(t.loc[b, 'rmse_after_j1'])} / "
             f"{_fmt(t.loc[b, 'rmse_after_j2'])}"
@@ -51,6 +55,8 @@ def claim1(table: pd.DataFrame) -> tuple[str, list[str]]:
         )
     else:
         verdict = "does not hold"
+    if experiment != "fig2_beta":
+        return verdict, lines
     search = _rows(table, "claim1_search")
     winners = []
     for (N, k1_bar), group in search.groupby(["N", "k1_bar"], sort=False):
@@ -109,10 +115,10 @@ def claim2_search(table: pd.DataFrame) -> list[str]:
     return lines
 
 
-def claim3(table: pd.DataFrame) -> tuple[str, list[str]]:
+def claim3(table: pd.DataFrame, experiment="figs6_8_noise") -> tuple[str, list[str]]:
     """Under noise the proposed method chatters little, FONFTSM oscillates immensely."""
-    verdict, lines = claim2(table, "figs6_8_noise")
-    t = _rows(table, "figs6_8_noise")
+    verdict, lines = claim2(table, experiment)
+    t = _rows(table, experiment)
     prop = t[t["controller"] == "aofstsm"]["chattering"].max()
     fon = t[(t["controller"] == "fonftsm") & (t["status"] == "ok")]["chattering"]
     if fon.empty:
@@ -184,19 +190,111 @@ def puma(table: pd.DataFrame) -> str:
     )
 
 
+#: The "as printed" study of each of the paper's figure groups, and its "as intended" twin.
+PRINTED_INTENDED = (
+    ("Fig. 2", "fig2_beta", "fig2_beta_matched"),
+    ("Figs. 3–5", "figs3_5_clean", "figs3_5_matched"),
+    ("Figs. 6–8", "figs6_8_noise", "figs6_8_matched"),
+)
+#: "On the reference at the scale of the paper's figures": RMSE after 1 s on every joint [rad].
+PICTURE_TOL = 0.01
+
+
+def _tracks(table, experiment) -> bool:
+    t = _rows(table, experiment)
+    t = t[t["controller"] == "aofstsm"]
+    cols = [c for c in t.columns if c.startswith("rmse_after_j")]
+    values = t[cols].to_numpy(dtype=float)
+    return bool(len(t)) and (t["status"] == "ok").all() and bool((values < PICTURE_TOL).all())
+
+
+def picture(table: pd.DataFrame, printed: str, intended: str) -> dict[str, dict[str, object]]:
+    """Per setting: does AOFSTSM track every joint, and does the figure's claim hold?"""
+    out = {}
+    for name, exp in (("as printed", printed), ("as intended", intended)):
+        if _rows(table, exp).empty:
+            continue
+        if exp.startswith("fig2"):
+            verdict, _ = claim1(table, exp)
+            holds = verdict == "holds"
+        elif exp.startswith("figs3_5"):
+            verdict, _ = claim2(table, exp)
+            holds = "less chattering: holds" in verdict
+        else:
+            verdict, _ = claim3(table, exp)
+            holds = verdict.startswith("holds")
+        worst = _rows(table, exp)
+        worst = worst[worst["controller"] == "aofstsm"]
+        cols = [c for c in worst.columns if c.startswith("rmse_after_j")]
+        out[name] = {
+            "experiment": exp,
+            "tracks": _tracks(table, exp),
+            "worst_rmse": float(np.nanmax(worst[cols].to_numpy(dtype=float)))
+            if len(worst)
+            else math.nan,
+            "verdict": verdict,
+            "claim_holds": holds,
+        }
+    return out
+
+
+def printed_vs_intended(table: pd.DataFrame, figures: dict) -> str:
+    """The "as printed" / "as intended" section: the figures side by side and which one
+    reproduces the paper's picture (every AOFSTSM joint on its reference, RMSE after 1 s below
+    :data:`PICTURE_TOL`, and the figure's claim holding)."""
+    lines = [
+        "| figures | setting | AOFSTSM worst joint RMSE after 1 s [rad] | claim | figures |",
+        "|---|---|---|---|---|",
+    ]
+    sentences = []
+    for title, printed, intended in PRINTED_INTENDED:
+        result = picture(table, printed, intended)
+        if not result:
+            continue
+        for name, r in result.items():
+            pngs = " ".join(
+                f"[{stem.removeprefix(r['experiment'] + '_')}]({path})"
+                for stem, path in figures.items()
+                if stem.startswith(r["experiment"] + "_")
+            )
+            lines.append(
+                f"| {title} | {name} (`{r['experiment']}`) | {_fmt(r['worst_rmse'])} | "
+                f"{r['verdict']} | {pngs} |"
+            )
+        good = [n for n, r in result.items() if r["tracks"] and r["claim_holds"]]
+        which = " and ".join(good) if good else "neither setting"
+        sentences.append(
+            f"- {title}: the paper's picture is reproduced by **{which}**"
+            + (
+                ""
+                if good
+                else " ("
+                + "; ".join(
+                    f"{n}: "
+                    + ("tracks" if r["tracks"] else "a joint misses its reference")
+                    + (", claim holds" if r["claim_holds"] else ", claim fails")
+                    for n, r in result.items()
+                )
+                + ")"
+            )
+            + "."
+        )
+    return "\n".join(lines) + "\n\n" + "\n".join(sentences) + "\n"
+
+
 def paper_report(table: pd.DataFrame, command: str, seconds: float, figures: dict) -> str:
     """Markdown report for the ``paper`` study."""
     v1, l1 = claim1(table)
     v2, l2 = claim2(table)
     v3, l3 = claim3(table)
-    main = table[table["experiment"].isin(["fig2_beta", "figs3_5_clean", "figs6_8_noise"])]
+    main = table[table["experiment"].isin([exp for _, *pair in PRINTED_INTENDED for exp in pair])]
     fig_lines = "\n".join(f"![{name}]({path})" for name, path in figures.items())
     return f"""# The paper's Section 5, reproduced by aofstsm
 
 Generated by `{command}` in {seconds:.0f} s (all numbers below are read from the Parquet tables
 it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics from t ≥ 1 s.
 
-## Verdicts on the paper's claims (SPEC §9), as printed settings
+## Verdicts on the paper's claims (docs/model.md §9), as printed settings
 
 1. **β = 0.99 gives better tracking than β = 0.1 and 0.5 (Fig. 2): {v1}.**
 {_indent(l1)}
@@ -205,7 +303,7 @@ it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics f
 {_indent(l2)}
    - Sweep `claim2_search` (controller × feedback × N × GL definition):
 {chr(10).join("     " + x for x in claim2_search(table))}
-   - FONFTSM is SPEC §6's reconstruction, with the proposed method's parameters. Its
+   - FONFTSM is the reconstruction of docs/model.md §6, with the proposed method's parameters. Its
      k̄2 D^β sig(e)^γ2 term with k̄2 = 60 gives the huge initial torque (the Riemann–Liouville
      derivative of a signal that starts away from zero); its TDE loop then oscillates at N = 0.1.
      With the Caputo definition that kick is gone, but FONFTSM's surface has no proportional
@@ -214,12 +312,21 @@ it wrote; rerun it to regenerate this page). T = 10 s, dt = 1 ms, RK4, metrics f
    oscillations (Figs. 6–8): {v3}.**
 {_indent(l3)}
 
-## Metrics (SPEC §8)
+## As printed and as intended (Figs. 2–8)
+
+Each figure group is drawn twice: with the printed gains (N = diag(0.1, 0.1), L = 1e3) and with
+N matched to the inertia, N = diag(0.5, 5), and L = 1e4 (`conf/experiment/*_matched.yaml`;
+docs/model.md §7). A setting reproduces the paper's picture when AOFSTSM keeps every joint on
+its reference at the figures' scale (RMSE after 1 s below {PICTURE_TOL:g} rad, SF and OF) and the
+figure's claim holds (Fig. 2: claim 1; Figs. 3–5: claim 2's chattering; Figs. 6–8: claim 3).
+
+{printed_vs_intended(table, figures)}
+## Metrics (docs/model.md §8)
 
 {markdown_table(main, MD_COLUMNS)}
-## Interpretations taken (SPEC §1–§6) and their effect
+## Interpretations taken (docs/model.md §1–§6) and their effect
 
-Settled as SPEC says: textbook gravity (the printed cos q2 in G1 does not conserve energy),
+Settled as docs/model.md says: textbook gravity (the printed cos q2 in G1 does not conserve energy),
 the Euler–Lagrange C q̇ that belongs to the printed M, τ = N u (the paper writes N twice),
 the differentiator's `sign(z0 − y)` and v0 (the printed `sign(z0 − s)`, ż0 are typos), λ =
 (1.1, 1.5, 2.0) and L chosen by us (the paper gives none), full Grünwald–Letnikov memory

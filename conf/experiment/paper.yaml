@@ -8,7 +8,8 @@ study:
   name: paper
   title: "AOFSTSM paper, Section 5, reproduced"
   report: true
-  include: [fig2_beta, figs3_5_clean, figs6_8_noise, robustness, interpretations, claim1_search,
+  include: [fig2_beta, figs3_5_clean, figs6_8_noise, fig2_beta_matched, figs3_5_matched,
+            figs6_8_matched, robustness, interpretations, claim1_search,
             claim2_search, puma560]
 hydra:
   sweeper:
