@@ -148,8 +148,9 @@ def series_style(
         "color": color,
         "linestyle": FEEDBACK_LINESTYLES.get(feedback, ":"),
         "linewidth": 0.9 if feedback == "state" else 1.0,
-        # The proposed method on top, so the comparison controller never hides it.
-        "zorder": 3 if controller == "aofstsm" else 2,
+        # The proposed method on top, so the comparison controller never hides it; a noisy
+        # run behind its clean twin, whose curve it would otherwise bury.
+        "zorder": (3.0 if controller == "aofstsm" else 2.5) - (1.0 if noisy else 0.0),
     }
 
 

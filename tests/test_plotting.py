@@ -156,7 +156,9 @@ def test_torque_has_own_scale_per_controller_and_a_chattering_zoom():
     aof_span = np.ptp(aof_full.get_ylim())
     # AOFSTSM's torque (amplitude ~1 N·m) is readable on its own panel: not at FONFTSM's scale.
     assert aof_span < 5.0 < 1000.0 < np.ptp(fon_full.get_ylim())
-    zoom = fig.axes[titles.index(next(t for t in titles if t.startswith("AOFSTSM, zoom")))]
+    # The zoom sits right of its controller's panel.
+    zoom = fig.axes[titles.index("AOFSTSM") + 1]
+    assert zoom.get_title().startswith("zoom ")
     t0, t1 = figures.zoom_window(T - H)
     assert zoom.get_xlim() == pytest.approx((t0, t1))
     assert 0 < t1 - t0 <= 0.2 + 1e-12

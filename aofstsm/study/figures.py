@@ -126,8 +126,11 @@ def position_figure(runs, results, title: str):
             if noisy:
                 ax = axes[j, 1]
                 arrays = [s.signals["q_hat"][:, j] - s.signals["q"][:, j] for s in series]
-                for s, a in zip(series, arrays, strict=True):
-                    _plot(ax, s, s.t, a)
+                # Largest spread at the back: OF's filtered error stays visible over SF's noise.
+                spread = [np.nanstd(a) if np.isfinite(a).any() else 0.0 for a in arrays]
+                rank = np.argsort(np.argsort(spread)[::-1])
+                for s, a, r in zip(series, arrays, rank, strict=True):
+                    _plot(ax, s, s.t, a, zorder=2 + int(r))
                 _finish_panel(ax, series, arrays)
                 ax.set_ylabel(f"$\\hat q_{j + 1} - q_{j + 1}$ [rad]")
         _columns_title(
@@ -263,7 +266,7 @@ def torque_figure(runs, results, title: str, transient: float = 1.0):
     titles = []
     for c in controllers:
         name = {"aofstsm": "AOFSTSM", "ofstsm": "OFSTSM", "fonftsm": "FONFTSM"}.get(c, c)
-        titles += [name, f"{name}, zoom {window[0]:.2f}–{window[1]:.2f} s"]
+        titles += [name, f"zoom {window[0]:.3g}–{window[1]:.3g} s"]
     with paper_style():
         fig, axes = new_figure(n, 2 * len(controllers), width="two", row_height=1.3)
         for j in range(n):

@@ -204,8 +204,14 @@ def _tracks(table, experiment) -> bool:
     t = _rows(table, experiment)
     t = t[t["controller"] == "aofstsm"]
     cols = [c for c in t.columns if c.startswith("rmse_after_j")]
-    values = t[cols].to_numpy(dtype=float)
-    return bool(len(t)) and (t["status"] == "ok").all() and bool((values < PICTURE_TOL).all())
+    # Columns of joints this arm does not have (j3 … of a 6-joint study) are all NaN.
+    values = t[cols].dropna(axis=1, how="all").to_numpy(dtype=float)
+    return (
+        bool(len(t))
+        and bool((t["status"] == "ok").all())
+        and bool(np.isfinite(values).all())
+        and bool((values < PICTURE_TOL).all())
+    )
 
 
 def picture(table: pd.DataFrame, printed: str, intended: str) -> dict[str, dict[str, object]]:
@@ -226,9 +232,17 @@ def picture(table: pd.DataFrame, printed: str, intended: str) -> dict[str, dict[
         worst = _rows(table, exp)
         worst = worst[worst["controller"] == "aofstsm"]
         cols = [c for c in worst.columns if c.startswith("rmse_after_j")]
+        diverged = worst.loc[worst["status"] != "ok", "label"].tolist()
+        if diverged:
+            why = ", ".join(diverged) + " diverged"
+        elif len(worst) and float(np.nanmax(worst[cols].to_numpy(dtype=float))) >= PICTURE_TOL:
+            why = "a joint misses its reference"
+        else:
+            why = "tracks"
         out[name] = {
             "experiment": exp,
             "tracks": _tracks(table, exp),
+            "why": why,
             "worst_rmse": float(np.nanmax(worst[cols].to_numpy(dtype=float)))
             if len(worst)
             else math.nan,
@@ -255,7 +269,7 @@ def printed_vs_intended(table: pd.DataFrame, figures: dict) -> str:
             pngs = " ".join(
                 f"[{stem.removeprefix(r['experiment'] + '_')}]({path})"
                 for stem, path in figures.items()
-                if stem.startswith(r["experiment"] + "_")
+                if path.split("/")[0] == r["experiment"]
             )
             lines.append(
                 f"| {title} | {name} (`{r['experiment']}`) | {_fmt(r['worst_rmse'])} | "
@@ -270,9 +284,7 @@ def printed_vs_intended(table: pd.DataFrame, figures: dict) -> str:
                 if good
                 else " ("
                 + "; ".join(
-                    f"{n}: "
-                    + ("tracks" if r["tracks"] else "a joint misses its reference")
-                    + (", claim holds" if r["claim_holds"] else ", claim fails")
+                    f"{n}: " + r["why"] + (", claim holds" if r["claim_holds"] else ", claim fails")
                     for n, r in result.items()
                 )
                 + ")"
