@@ -135,15 +135,16 @@ def series_style(
     """Line properties of a run: colour from the controller, line style from the feedback.
 
     ``noisy`` lightens the colour (the noisy twin of a curve keeps its hue and dash);
-    ``shade`` in [0, 1) darkens it further, for several runs of one controller × feedback in
-    one figure (Fig. 2's β values). Returns ``color``, ``linestyle``, ``linewidth``, ``zorder``.
+    ``shade`` in (0, 1] spreads several runs of one controller × feedback in one figure (Fig.
+    2's β values) from light (small) to dark (1). Returns ``color``, ``linestyle``,
+    ``linewidth``, ``zorder``.
     """
     color = controller_color(controller)
     if noisy:
         color = _lighten(color, NOISE_LIGHTEN)
     if shade:
-        rgb = np.asarray(to_rgb(color))
-        color = to_hex(rgb * (1.0 - 0.65 * shade))
+        rgb = np.asarray(to_rgb(_lighten(color, 0.6 * (1.0 - shade))))
+        color = to_hex(rgb * (1.0 - 0.45 * shade))
     return {
         "color": color,
         "linestyle": FEEDBACK_LINESTYLES.get(feedback, ":"),

@@ -38,7 +38,7 @@ def study_series(runs, results) -> list[Series]:
     """The runs of a study as :class:`~aofstsm.plotting.Series`, labelled by the study.
 
     Runs that share controller × feedback × noise in one figure (Fig. 2's β values) keep the
-    colour and dash and get darker shades, in run order.
+    hue and dash and go from light to dark, in run order.
     """
     from aofstsm.kernels.layout import SIGNAL_NAMES
 
@@ -58,7 +58,7 @@ def study_series(runs, results) -> list[Series]:
             {name: res.timeseries[:, :, i] for i, name in enumerate(SIGNAL_NAMES)},
         )
         if counts[key] > 1:
-            s.shade = seen[key] / counts[key]
+            s.shade = (seen[key] + 1) / counts[key]
             seen[key] += 1
         out.append(s)
     return out
