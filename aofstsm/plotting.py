@@ -175,13 +175,16 @@ STOP_MARKER = {"marker": "X", "markersize": 6.0, "markeredgecolor": "k", "marker
 
 
 def mark_stop(ax, t, values, t_stop, style) -> None:
-    """Put the stop marker at a diverged run's last finite sample (kept inside the y-limits)."""
+    """Put the stop marker at a diverged run's last finite sample (kept inside the y-limits).
+
+    A panel that shows none of the run (a zoom after it stopped) gets no marker: the run's
+    legend entry and its other panels say when it stopped.
+    """
     finite = np.isfinite(values)
     if not finite.any():
-        x, y = t_stop, np.mean(ax.get_ylim())
-    else:
-        last = np.flatnonzero(finite)[-1]
-        x, y = t[last], values[last]
+        return
+    last = np.flatnonzero(finite)[-1]
+    x, y = t[last], values[last]
     lo, hi = ax.get_ylim()
     ax.plot(
         [x],

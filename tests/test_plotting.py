@@ -342,3 +342,16 @@ def test_line_is_a_matplotlib_line():
     assert any(
         isinstance(line, Line2D) and line.get_gid() == "diverged" for line in fig.axes[0].lines
     )
+
+
+def test_module_entry_is_the_cli():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "aofstsm.plotting", "/nonexistent-dir", "-o", "x.png"],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2
+    assert "no results at '/nonexistent-dir'" in proc.stderr
