@@ -160,6 +160,11 @@ def test_report_puts_as_printed_next_to_as_intended(paper_run):
     assert "## As printed and as intended (Figs. 2–8)" in report
     for group in ("Fig. 2", "Figs. 3–5", "Figs. 6–8"):
         assert f"- {group}: the paper's picture is reproduced by **" in report
+    # Side by side: each printed figure with its matched twin in one table row.
+    assert (
+        "| ![figs3_5_clean torque](figs3_5_clean/figs3_5_clean_torque.png) | "
+        "![figs3_5_matched torque](figs3_5_matched/figs3_5_matched_torque.png) |"
+    ) in report
     # The matched twins draw the same figures as the printed studies.
     assert (
         "figs3_5_matched_torque" in captured

@@ -291,7 +291,30 @@ def printed_vs_intended(table: pd.DataFrame, figures: dict) -> str:
             )
             + "."
         )
-    return "\n".join(lines) + "\n\n" + "\n".join(sentences) + "\n"
+    gallery = ["| as printed | as intended |", "|---|---|"]
+    for _, printed, intended in PRINTED_INTENDED:
+        mine = {
+            s.removeprefix(printed + "_"): p
+            for s, p in figures.items()
+            if p.split("/")[0] == printed
+        }
+        twins = {
+            s.removeprefix(intended + "_"): p
+            for s, p in figures.items()
+            if p.split("/")[0] == intended
+        }
+        for kind in mine:
+            if kind in twins:
+                gallery.append(
+                    f"| ![{printed} {kind}]({mine[kind]}) | ![{intended} {kind}]({twins[kind]}) |"
+                )
+    return (
+        "\n".join(lines)
+        + "\n\n"
+        + "\n".join(sentences)
+        + "\n\n"
+        + ("\n".join(gallery) + "\n" if len(gallery) > 2 else "")
+    )
 
 
 def paper_report(table: pd.DataFrame, command: str, seconds: float, figures: dict) -> str:
