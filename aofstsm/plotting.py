@@ -596,7 +596,8 @@ def metric_vs(
             ok = rows[rows["status"] == "ok"]
             lost = int((rows["status"] == "diverged").sum())
             stats = ok.groupby(x, sort=True)[metric].agg(["mean", "std", "min", "max", "count"])
-            label = "all runs" if by is None else f"{axis_label(by).split(' [')[0]} = {value:g}"
+            shown = f"{value:g}" if isinstance(value, int | float | np.number) else str(value)
+            label = "all runs" if by is None else f"{axis_label(by).split(' [')[0]} = {shown}"
             n_max = int(stats["count"].max()) if len(stats) else 0
             if n_max > 1 and band != "none":
                 spread = "± 1 sd" if band == "std" else "range"

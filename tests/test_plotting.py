@@ -330,6 +330,22 @@ def test_metric_vs_shows_the_seed_spread_and_units():
     assert not [c for c in single.axes[0].collections if c.get_gid() == "band"]
 
 
+def test_metric_vs_by_a_string_column():
+    df = pd.DataFrame(
+        {
+            "controller.kind": ["aofstsm", "fonftsm"] * 2,
+            "controller.beta": [0.5, 0.5, 0.99, 0.99],
+            "status": "ok",
+            "chattering": [1.0, 100.0, 2.0, 200.0],
+        }
+    )
+    fig = plotting.metric_vs(df, "chattering", by="controller.kind")
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert texts == ["controller.kind = aofstsm", "controller.kind = fonftsm"]
+    assert fig.axes[0].get_yscale() == "log"  # two decades apart
+    assert fig.axes[0].get_ylabel() == "chattering [N·m/s]"
+
+
 def test_axis_labels_have_units():
     assert plotting.axis_label("chattering_j2") == "chattering, joint 2 [N·m/s]"
     assert plotting.axis_label("observer.L") == "L [rad/s³]"
