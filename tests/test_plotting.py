@@ -182,9 +182,25 @@ def test_noisy_position_figure_shows_what_the_noise_does():
         ]
     )
     fig = figures.position_figure(runs, results, "noise")
-    assert len(fig.axes) == 4  # positions and q̂ − q per joint
+    assert len(fig.axes) == 2 * 3  # positions, RMS of q̂ − q and of q̂̇ − q̇, per joint
+    # SF uses the true q̇: its velocity estimate error is zero; OF's is not (fake: 0 too here,
+    # so check the drawn values are the moving RMS of the estimate error).
+    rms_line = fig.axes[1].get_lines()[0]
+    assert np.allclose(rms_line.get_ydata(), 1e-3)
     clean = figures.position_figure(*study([("x", fake_result())]), "clean")
     assert len(clean.axes) == 2
+
+
+def test_moving_rms_against_closed_forms():
+    t = np.arange(0, 2.0, H)
+    assert np.allclose(figures.moving_rms(t, np.full(t.size, -2.0)), 2.0)
+    # A sine over whole periods (window 0.05 s = 5 periods of 100 Hz): amplitude / sqrt 2.
+    rms = figures.moving_rms(t, 3.0 * np.sin(2 * np.pi * 100 * t), 0.05)
+    assert np.allclose(rms[50:], 3.0 / np.sqrt(2), rtol=1e-3)
+    x = np.ones(t.size)
+    x[1000:] = np.nan
+    out = figures.moving_rms(t, x)
+    assert np.isnan(out[1000:]).all() and np.allclose(out[:1000], 1.0)
 
 
 def test_fig2_runs_of_one_kind_get_distinct_shades_of_one_hue():

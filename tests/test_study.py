@@ -87,8 +87,8 @@ def test_figures_have_one_panel_per_joint(paper_run):
     # Whole run + β difference per joint; whole run + zoom + OF − SF per joint.
     assert len(captured["fig2_beta_tracking_error_difference"]) == 4
     assert len(captured["figs3_5_clean_tracking_error"]) == 6
-    # Noisy runs: positions and q̂ − q per joint.
-    assert len(captured["figs6_8_noise_position"]) == 4
+    # Noisy runs: positions and the RMS of q̂ − q and of q̂̇ − q̇ per joint.
+    assert len(captured["figs6_8_noise_position"]) == 6
     for ax in captured["figs3_5_clean_position"]:
         assert ax.get_ylabel().endswith("[rad]")
     (legend,) = captured["figs3_5_clean_position"][0].figure.legends

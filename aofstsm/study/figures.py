@@ -99,14 +99,34 @@ def _columns_title(axes, titles):
 # --------------------------------------------------------------------------------------------
 
 
+#: Window of the moving RMS that shows how much noise passes into the estimates [s].
+RMS_WINDOW = 0.05
+
+
+def moving_rms(t: np.ndarray, x: np.ndarray, window: float = RMS_WINDOW) -> np.ndarray:
+    """RMS of ``x`` over the trailing ``window`` seconds (NaN where the run had stopped)."""
+    if t.size < 2:
+        return np.abs(x)
+    width = max(1, int(round(window / (t[1] - t[0]))))
+    sq = np.where(np.isfinite(x), x * x, np.nan)
+    csum = np.concatenate([[0.0], np.cumsum(np.nan_to_num(sq))])
+    count = np.minimum(np.arange(1, x.size + 1), width)
+    out = np.sqrt((csum[1:] - csum[np.maximum(np.arange(1, x.size + 1) - width, 0)]) / count)
+    out[~np.isfinite(sq)] = np.nan
+    return out
+
+
 def position_figure(runs, results, title: str):
-    """Desired vs actual positions per joint; with noise, also q̂ − q (what the controller
-    sees of the noise: the noise itself in SF, the differentiator's error in OF)."""
+    """Desired vs actual positions per joint. With noise, also what the noise does to the
+    estimates the controller uses, as a moving RMS over :data:`RMS_WINDOW`: of q̂ − q (in SF
+    the noise itself, in OF what the differentiator lets through) and of q̂̇ − q̇ (zero in SF,
+    which uses the true q̇; the differentiated noise in OF)."""
     series = study_series(runs, results)
     n = _n_joints(results)
     noisy = any(s.noisy for s in series)
+    ms = f"{1000 * RMS_WINDOW:g} ms"
     with paper_style():
-        fig, axes = new_figure(n, 2 if noisy else 1, width="two", sharex=True)
+        fig, axes = new_figure(n, 3 if noisy else 1, width="two", sharex=True)
         for j in range(n):
             ax = axes[j, 0]
             first = series[0]
@@ -123,19 +143,26 @@ def position_figure(runs, results, title: str):
                 _plot(ax, s, s.t, s.signals["q"][:, j])
             _finish_panel(ax, series, [s.signals["q"][:, j] for s in series])
             ax.set_ylabel(f"$q_{j + 1}$ [rad]")
-            if noisy:
-                ax = axes[j, 1]
-                arrays = [s.signals["q_hat"][:, j] - s.signals["q"][:, j] for s in series]
-                # Largest spread at the back: OF's filtered error stays visible over SF's noise.
-                spread = [np.nanstd(a) if np.isfinite(a).any() else 0.0 for a in arrays]
-                rank = np.argsort(np.argsort(spread)[::-1])
-                for s, a, r in zip(series, arrays, rank, strict=True):
-                    _plot(ax, s, s.t, a, zorder=2 + int(r))
+            if not noisy:
+                continue
+            for col, (est, true, sym, unit) in enumerate(
+                (("q_hat", "q", "q", "rad"), ("qdot_hat", "qdot", "\\dot q", "rad/s")), start=1
+            ):
+                ax = axes[j, col]
+                arrays = [
+                    moving_rms(s.t, s.signals[est][:, j] - s.signals[true][:, j]) for s in series
+                ]
+                for s, a in zip(series, arrays, strict=True):
+                    _plot(ax, s, s.t, a)
                 _finish_panel(ax, series, arrays)
-                ax.set_ylabel(f"$\\hat q_{j + 1} - q_{j + 1}$ [rad]")
-        _columns_title(
-            axes, ["position"] + (["estimate error (noise as the controller sees it)"] * noisy)
-        )
+                ax.set_ylabel(f"RMS $\\hat{{{sym}}}_{j + 1} - {sym}_{j + 1}$ [{unit}]")
+        titles = ["position"]
+        if noisy:
+            titles += [
+                f"error of $\\hat q$, RMS over {ms}",
+                f"error of $\\hat{{\\dot q}}$, RMS over {ms}",
+            ]
+        _columns_title(axes, titles)
         for ax in axes[-1]:
             ax.set_xlabel("time [s]")
         fig.suptitle(title)
