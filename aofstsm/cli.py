@@ -23,27 +23,15 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
-from aofstsm import schema
-from aofstsm.config import ConfigError, RunConfig, from_dict, validate
+from aofstsm.compose import CONF_PATH, conf_dir, split_app_config, to_run_config
+from aofstsm.config import ConfigError, RunConfig
+
+__all__ = ["CONF_DIR", "main", "run_job", "split_app_config", "to_run_config"]
 
 log = logging.getLogger("aofstsm")
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-
-schema.register()
-
-
-def split_app_config(data: dict) -> tuple[RunConfig, dict]:
-    """A composed plain config → (validated :class:`RunConfig`, app keys such as ``resume``)."""
-    data = dict(data)
-    data.pop("hydra", None)
-    app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
-    return validate(from_dict(data)), app
-
-
-def to_run_config(cfg: DictConfig) -> RunConfig:
-    """Hydra's composed config → validated :class:`RunConfig` (raises :class:`ConfigError`)."""
-    return split_app_config(OmegaConf.to_container(cfg, resolve=True))[0]
+#: Where ``conf/`` is on this installation (found through the package ``aofstsm.conf``).
+CONF_DIR = conf_dir()
 
 
 def format_metrics(result) -> str:
@@ -76,13 +64,14 @@ def run_job(
     """
     from aofstsm import dataset
     from aofstsm.engine import ensure_compiled, simulate
+    from aofstsm.startup import announce_compile, ready_line
 
     rid = dataset.run_id(config)
     if root is not None and resume and rid in dataset.written_run_ids(root):
         out(f"run {rid} is already in {root}/summary (resume): not simulated again")
         return None
-    info = ensure_compiled()
-    out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
+    announce_compile(out)
+    out(ready_line(ensure_compiled()))
     start = time.perf_counter()
     result = simulate(config)
     wall = time.perf_counter() - start
@@ -100,27 +89,6 @@ def run_job(
     return result
 
 
-def run_study_job(name: str, overrides, output_dir, out=print):
-    """Run a ``conf/experiment/`` study (``aofstsm experiment=NAME``) into ``output_dir``."""
-    from aofstsm.engine import ensure_compiled
-    from aofstsm.study import run_study
-
-    start = time.perf_counter()
-    # Every run is validated (simulate_batch) before the kernel is compiled or a file written.
-    outcome = run_study(name, overrides, output_dir, log=out)
-    info = ensure_compiled()
-    out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
-    table = outcome.table
-    out(
-        f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "
-        f"{time.perf_counter() - start:.1f} s"
-    )
-    report = Path(output_dir) / "REPORT.md"
-    if report.exists():
-        out(f"report: {report}")
-    return outcome
-
-
 def _job_context():
     """(multirun?, results root, job number, task overrides) from Hydra's runtime config."""
     from hydra.core.hydra_config import HydraConfig
@@ -135,7 +103,7 @@ def _job_context():
     return multirun, Path(str(root)).absolute(), job, overrides
 
 
-@hydra.main(version_base=None, config_path=CONF_DIR, config_name="config")
+@hydra.main(version_base=None, config_path=CONF_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig):
     import json
 
@@ -160,8 +128,10 @@ def _hydra_main(cfg: DictConfig):
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
         # directory; inside --multirun each job is one run of its grid.
         study_overrides = [o for o in overrides if not o.startswith("experiment=")]
-        run_study_job(app["study"]["name"], study_overrides, root)
-        print(f"outputs: {root}")
+        from aofstsm.study.runner import run_study_job
+
+        run_study_job(app["study"]["name"], study_overrides, root, out=log.info)
+        log.info(f"outputs: {root}")
         return None
     metadata = {
         "aofstsm.config": OmegaConf.to_yaml(cfg),
@@ -169,10 +139,18 @@ def _hydra_main(cfg: DictConfig):
             {"overrides": overrides, "launcher": "task function", "multirun": multirun}
         ),
     }
+    # Through logging, so Hydra's job logging puts every line in the job's .log file too; its
+    # console handler prints the message alone (conf/config.yaml), as print did.
     result = run_job(
-        config, root=root, job=job, overrides=overrides, resume=app["resume"], metadata=metadata
+        config,
+        log.info,
+        root=root,
+        job=job,
+        overrides=overrides,
+        resume=app["resume"],
+        metadata=metadata,
     )
-    print(f"results: {root} (summary/, timeseries/)")
+    log.info(f"results: {root} (summary/, timeseries/)")
     if result is None:
         return None
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
@@ -180,9 +158,26 @@ def _hydra_main(cfg: DictConfig):
     return row
 
 
+def version_text() -> str:
+    """``aofstsm --version``: aofstsm's version, with Hydra's (also ``--hydra-version``)."""
+    from importlib.metadata import version
+
+    import aofstsm
+
+    return f"aofstsm {aofstsm.__version__} (Hydra {version('hydra-core')})"
+
+
 def main():
-    """Console-script entry point."""
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    """Console-script entry point.
+
+    No ``logging.basicConfig`` here: Hydra configures logging (its job logging writes each
+    job's ``.log``); a handler installed before it would print every line twice.
+    """
+    if "--version" in sys.argv[1:]:
+        print(version_text())
+        return
+    if "--hydra-version" in sys.argv[1:]:
+        sys.argv = [a if a != "--hydra-version" else "--version" for a in sys.argv]
     _hydra_main()
 
 

@@ -29,6 +29,15 @@ resume: false          # skip runs whose summary row is already in the results d
 hydra:
   job:
     name: aofstsm
+  # Hydra's job logging: each job's .log file gets every line with a timestamp; the terminal
+  # shows the message alone, as the command has always printed it.
+  job_logging:
+    formatters:
+      message:
+        format: "%(message)s"
+    handlers:
+      console:
+        formatter: message
   help:
     app_name: aofstsm
     header: |

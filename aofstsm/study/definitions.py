@@ -5,12 +5,10 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from aofstsm.cli import CONF_DIR, to_run_config
+from aofstsm.compose import compose, to_run_config
 from aofstsm.config import RunConfig
 
 #: Short names for swept keys in run labels.
@@ -38,16 +36,8 @@ class StudyRun:
 
 
 def _compose(overrides, with_hydra=False):
-    """Compose ``conf/`` with overrides, inside or outside a running Hydra app."""
-    kwargs = {
-        "config_name": "config",
-        "overrides": list(overrides),
-        "return_hydra_config": with_hydra,
-    }
-    if GlobalHydra.instance().is_initialized():
-        return compose(**kwargs)
-    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-        return compose(**kwargs)
+    """Compose ``conf/`` with overrides (:func:`aofstsm.compose.compose`)."""
+    return compose(overrides, with_hydra)
 
 
 def _sweep_values(key: str, value: str) -> list[str]:

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+# matplotlib's object API (Figure, no pyplot): importing aofstsm.study leaves the user's
+# backend alone (a notebook keeps its inline one), and a saved figure needs no display.
+from matplotlib.figure import Figure
 
 _UNITS = {"q": "rad", "e": "rad", "tau": "N·m"}
 
@@ -21,8 +21,12 @@ def _save(fig, path: Path) -> list[Path]:
         fig.savefig(tmp, dpi=130, bbox_inches="tight", format=ext)
         tmp.replace(target)
         out.append(target)
-    plt.close(fig)
     return out
+
+
+def _subplots(nrows, ncols, *, figsize, **kwargs):
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
 def _limit_to_ok_runs(ax, results, arrays):
@@ -37,7 +41,7 @@ def _limit_to_ok_runs(ax, results, arrays):
 
 
 def _joint_axes(n_joints, title):
-    fig, axes = plt.subplots(n_joints, 1, figsize=(8, 2.6 * n_joints), sharex=True, squeeze=False)
+    fig, axes = _subplots(n_joints, 1, figsize=(8, 2.6 * n_joints), sharex=True, squeeze=False)
     fig.suptitle(title)
     return fig, axes[:, 0]
 
@@ -74,7 +78,7 @@ def tracking_error_difference(
 
 def _error_figure(runs, results, path, title, transient, difference):
     n = results[0].metrics.shape[0]
-    fig, grid = plt.subplots(n, 2, figsize=(12, 2.6 * n), sharex="col", squeeze=False)
+    fig, grid = _subplots(n, 2, figsize=(12, 2.6 * n), sharex="col", squeeze=False)
     fig.suptitle(title)
     reference = results[-1]
     for j in range(n):
@@ -139,7 +143,7 @@ def robustness(
 ) -> list[Path]:
     """Metric-vs-level curves per case, one column per axis and one row per metric."""
     axis_names = list(axes_spec)
-    fig, grid = plt.subplots(
+    fig, grid = _subplots(
         len(metrics),
         len(axis_names),
         figsize=(5 * len(axis_names), 3 * len(metrics)),

@@ -13,6 +13,7 @@ import pandas as pd
 import pyarrow as pa
 
 from aofstsm import __version__, dataset
+from aofstsm.config import validate
 from aofstsm.engine import simulate_batch
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.study import figures
@@ -103,7 +104,12 @@ def markdown_table(table: pd.DataFrame, columns=None) -> str:
 
 
 def run_study(
-    name: str, overrides=(), output_dir: str | Path = "results", threads=None, log=print
+    name: str,
+    overrides=(),
+    output_dir: str | Path = "results",
+    threads=None,
+    log=print,
+    before_compile=None,
 ) -> StudyOutcome:
     """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
     ``output_dir``: the runs as a Parquet dataset (``summary/``, and ``timeseries/`` when figures
@@ -116,7 +122,8 @@ def run_study(
     if settings.get("include"):
         start = time.perf_counter()
         children = [
-            run_study(sub, overrides, output_dir / sub, threads, log) for sub in settings["include"]
+            run_study(sub, overrides, output_dir / sub, threads, log, before_compile)
+            for sub in settings["include"]
         ]
         table = pd.concat([c.table for c in children], ignore_index=True)
         files = [
@@ -141,8 +148,11 @@ def run_study(
     if not needs_series:
         overrides = (*overrides, "output.timeseries=false")
     runs = expand_study(name, overrides)
+    configs = [validate(r.config) for r in runs]
+    if before_compile is not None:
+        before_compile()
     start = time.perf_counter()
-    batch = simulate_batch([r.config for r in runs], threads=threads)
+    batch = simulate_batch(configs, threads=threads)
     wall = time.perf_counter() - start
     n_div = sum(r.diverged for r in batch)
     log(f"{name}: {len(runs)} runs in {wall:.2f} s ({n_div} diverged) -> {output_dir}")
@@ -200,6 +210,28 @@ MD_COLUMNS = (
 )
 
 
+def run_study_job(name: str, overrides, output_dir, out=print) -> StudyOutcome:
+    """Run a ``conf/experiment/`` study (``aofstsm experiment=NAME``) into ``output_dir``,
+    printing the compile notice, the kernel's start-up and a one-line summary through ``out``."""
+    from aofstsm.engine import ensure_compiled
+    from aofstsm.startup import announce_compile, ready_line
+
+    start = time.perf_counter()
+    # Every run is validated before the kernel compiles or a file is written; the compile
+    # notice comes between the two (run_study's before_compile), so a bad config says nothing.
+    outcome = run_study(name, overrides, output_dir, log=out, before_compile=lambda: announce_compile(out))
+    out(ready_line(ensure_compiled()))
+    table = outcome.table
+    out(
+        f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "
+        f"{time.perf_counter() - start:.1f} s"
+    )
+    report = Path(output_dir) / "REPORT.md"
+    if report.exists():
+        out(f"report: {report}")
+    return outcome
+
+
 def main(name: str, argv=None, default_output: str | Path | None = None) -> StudyOutcome:
     """Command-line entry of ``experiments/<name>.py``: ``[--out DIR] [hydra overrides ...]``."""
     import argparse
@@ -216,7 +248,6 @@ def main(name: str, argv=None, default_output: str | Path | None = None) -> Stud
     args = parser.parse_args(argv)
     import sys
 
-    from aofstsm.cli import run_study_job
     from aofstsm.config import ConfigError
 
     try:

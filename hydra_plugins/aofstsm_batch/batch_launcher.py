@@ -337,7 +337,7 @@ class BatchLauncher(Launcher):
         return str(job_dir)
 
     def launch(self, job_overrides, initial_job_idx: int):
-        from aofstsm.cli import split_app_config
+        from aofstsm.compose import split_app_config
         from aofstsm.config import ConfigError, from_dict
         from aofstsm.executors import make_executor
         from aofstsm.schema import APP_KEYS

@@ -1,0 +1,1 @@
+"""Hydra config groups and experiment presets, shipped as the package data of aofstsm.conf."""
