@@ -51,7 +51,11 @@ def compose(overrides=(), with_hydra: bool = False) -> DictConfig:
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    kwargs = {"config_name": "config", "overrides": list(overrides), "return_hydra_config": with_hydra}
+    kwargs = {
+        "config_name": "config",
+        "overrides": list(overrides),
+        "return_hydra_config": with_hydra,
+    }
     if GlobalHydra.instance().is_initialized():
         return hydra_compose(**kwargs)
     with initialize_config_module(config_module=CONF_MODULE, version_base=None):

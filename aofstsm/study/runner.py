@@ -219,7 +219,9 @@ def run_study_job(name: str, overrides, output_dir, out=print) -> StudyOutcome:
     start = time.perf_counter()
     # Every run is validated before the kernel compiles or a file is written; the compile
     # notice comes between the two (run_study's before_compile), so a bad config says nothing.
-    outcome = run_study(name, overrides, output_dir, log=out, before_compile=lambda: announce_compile(out))
+    outcome = run_study(
+        name, overrides, output_dir, log=out, before_compile=lambda: announce_compile(out)
+    )
     out(ready_line(ensure_compiled()))
     table = outcome.table
     out(
