@@ -4,6 +4,7 @@ Public API: :func:`simulate`, :func:`simulate_batch`, the typed :class:`RunConfi
 array-level helpers for the parts (GL operators, the differentiator, the plant's terms).
 """
 
+from aofstsm._version import __version__
 from aofstsm.config import (
     ConfigError,
     ControllerConfig,
@@ -26,9 +27,8 @@ from aofstsm.plant_api import coriolis_times_qdot, gravity, mass_matrix
 from aofstsm.result import BatchResult, Result
 from aofstsm.trajectories import desired_trajectory
 
-__version__ = "0.1.0"
-
 __all__ = [
+    "__version__",
     "METRIC_NAMES",
     "BatchResult",
     "ConfigError",

@@ -50,7 +50,9 @@ import pyarrow.parquet as pq
 from aofstsm import config as cfg
 from aofstsm import metrics as met
 from aofstsm.kernels.layout import SIGNAL_NAMES
-from aofstsm.result import Result
+
+if typing.TYPE_CHECKING:  # annotations only: result -> frames -> dataset must not loop back
+    from aofstsm.result import Result
 
 SUMMARY = "summary"
 TIMESERIES = "timeseries"
@@ -278,12 +280,12 @@ def provenance(extra: dict[str, str] | None = None) -> dict[str, str]:
     """Schema metadata: package versions and the command line, plus ``extra``."""
     import numba
 
-    import aofstsm
+    from aofstsm._version import __version__
 
     meta = {
         "aofstsm.versions": json.dumps(
             {
-                "aofstsm": aofstsm.__version__,
+                "aofstsm": __version__,
                 "numba": numba.__version__,
                 "numpy": np.__version__,
                 "pyarrow": pa.__version__,

@@ -1,6 +1,6 @@
 """Result objects: plain arrays for one run and for a batch.
 
-Conversion to pandas lives in :mod:`aofstsm.results` (imported only when asked for), so the
+Conversion to pandas lives in :mod:`aofstsm.frames` (imported only when asked for), so the
 engine never imports pandas.
 """
 
@@ -82,9 +82,9 @@ class Result:
 
     def to_pandas(self, kind: str = "summary"):
         """DataFrame of the summary row (``kind="summary"``) or the time series (long format)."""
-        from aofstsm import results
+        from aofstsm import frames
 
-        return results.to_frame([self], kind)
+        return frames.to_frame([self], kind)
 
 
 @dataclass
@@ -104,6 +104,6 @@ class BatchResult:
 
     def to_pandas(self, kind: str = "summary"):
         """DataFrame with one row per run (``"summary"``) or the long time series."""
-        from aofstsm import results
+        from aofstsm import frames
 
-        return results.to_frame(self.results, kind)
+        return frames.to_frame(self.results, kind)

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from aofstsm.study.runner import MD_COLUMNS, markdown_table
+from aofstsm.study.tables import MD_COLUMNS, markdown_table
 
 
 def _fmt(v):

@@ -8,16 +8,17 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from aofstsm import __version__, dataset
+from aofstsm import dataset
+from aofstsm._version import __version__
 from aofstsm.config import validate
 from aofstsm.engine import simulate_batch
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
+from aofstsm.study.tables import MD_COLUMNS, markdown_table
 
 #: Columns of the metrics table (SPEC §8), overall values; per-joint RMSE follows.
 TABLE_METRICS = (
@@ -86,21 +87,6 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
                 row[f"{m}_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index(m)])
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-def markdown_table(table: pd.DataFrame, columns=None) -> str:
-    """A Markdown table from a DataFrame (numbers to 4 significant digits)."""
-    columns = list(columns or table.columns)
-
-    def fmt(v):
-        if isinstance(v, float | np.floating):
-            return "–" if not np.isfinite(v) else f"{v:.4g}"
-        return "" if v is None else str(v)
-
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for _, row in table[columns].iterrows():
-        lines.append("| " + " | ".join(fmt(row[c]) for c in columns) + " |")
-    return "\n".join(lines) + "\n"
 
 
 def run_study(
@@ -192,22 +178,6 @@ def run_study(
         else:
             files += getattr(figures, fig)(runs, list(batch), path, title)
     return StudyOutcome(name, table, files)
-
-
-MD_COLUMNS = (
-    "experiment",
-    "label",
-    "status",
-    "rmse_after",
-    "rmse_after_j1",
-    "rmse_after_j2",
-    "max_abs_e_after",
-    "convergence_time_j1",
-    "convergence_time_j2",
-    "chattering",
-    "control_effort",
-    "peak_torque",
-)
 
 
 def run_study_job(name: str, overrides, output_dir, out=print) -> StudyOutcome:

@@ -1,0 +1,55 @@
+"""The one place that builds pandas frames from result objects (summary rows, long time series).
+
+:mod:`aofstsm.result` (``Result.to_pandas``) and :mod:`aofstsm.results` (which also reads the
+Parquet dataset) both use it; it needs the result objects only as values, so it does not
+import :mod:`aofstsm.result` and no import cycle ties the three together.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from aofstsm import dataset
+from aofstsm.kernels.layout import SIGNAL_NAMES
+
+if typing.TYPE_CHECKING:
+    from aofstsm.result import Result
+
+
+def summary_row(result: Result, run_id: int) -> dict:
+    """One flat row: the config's fields as the Parquet dataset names and types them
+    (:func:`aofstsm.dataset.param_columns`: per-joint ``controller.N[0]`` ..., plus
+    ``controller.N`` when all joints share a value), then status and metrics."""
+    row = {"run_id": run_id}
+    row.update({name: value for name, (_, value) in dataset.param_columns(result.config).items()})
+    row.update(result.summary())
+    row["wall_time"] = result.wall_time
+    return row
+
+
+def to_frame(results: Sequence[Result], kind: str = "summary") -> pd.DataFrame:
+    """DataFrame of ``results``; ``kind`` is "summary" or "timeseries"."""
+    if kind == "summary":
+        return pd.DataFrame([summary_row(r, i) for i, r in enumerate(results)])
+    if kind == "timeseries":
+        frames = []
+        for run_id, r in enumerate(results):
+            if r.timeseries is None:
+                continue
+            n_rec, n_joints, _ = r.timeseries.shape
+            data = {
+                "run_id": np.full(n_rec * n_joints, run_id, dtype=np.int64),
+                "t": np.repeat(r.t, n_joints),
+                "joint": np.tile(np.arange(1, n_joints + 1), n_rec),
+            }
+            for s, name in enumerate(SIGNAL_NAMES):
+                data[name] = r.timeseries[:, :, s].reshape(-1)
+            frames.append(pd.DataFrame(data))
+        if not frames:
+            return pd.DataFrame(columns=["run_id", "t", "joint", *SIGNAL_NAMES])
+        return pd.concat(frames, ignore_index=True)
+    raise ValueError(f"kind = {kind!r} is not allowed: 'summary' or 'timeseries'")

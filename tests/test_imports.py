@@ -1,0 +1,145 @@
+"""The package's import graph has no cycle, and every module imports alone in a fresh
+interpreter (a cycle shows up as a half-initialised module, depending on which comes first).
+
+The graph counts every ``import`` of an aofstsm module, at module level and inside functions
+(a deferred import still ties the two modules together); only ``if TYPE_CHECKING:`` blocks,
+which never run, are left out.
+"""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("aofstsm", "hydra_plugins")
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+MODULES = {
+    _module_name(p): p
+    for package in PACKAGES
+    for p in sorted((ROOT / package).rglob("*.py"))
+    if "__pycache__" not in p.parts
+}
+
+
+def _type_checking_lines(tree) -> set[int]:
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for child in node.body:
+                lines.update(range(child.lineno, (child.end_lineno or child.lineno) + 1))
+    return lines
+
+
+def imports_of(name: str) -> set[str]:
+    """The aofstsm modules that module ``name`` imports (submodules resolved)."""
+    path = MODULES[name]
+    tree = ast.parse(path.read_text())
+    skip = _type_checking_lines(tree)
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(tree):
+        if getattr(node, "lineno", None) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            targets = []
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                targets.append(sub if sub in MODULES else base)
+        else:
+            continue
+        found.update(t for t in targets if t in MODULES and t != name)
+    return found
+
+
+GRAPH = {name: imports_of(name) for name in MODULES}
+
+
+def _cycles(graph) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_graph_sees_imports():
+    # The checker itself: it must see a deferred import and resolve a submodule import.
+    assert "aofstsm.engine" in GRAPH["aofstsm.cli"]
+    assert "aofstsm.compose" in GRAPH["aofstsm.study.definitions"]
+    assert _cycles({"a": {"b"}, "b": {"a"}, "c": set()}) == [["a", "b"]]
+
+
+def test_import_graph_has_no_cycle():
+    assert _cycles(GRAPH) == []
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "aofstsm.study",
+        "aofstsm.study.runner",
+        "aofstsm.study.definitions",
+        "aofstsm.cli",
+        "aofstsm.compose",
+        "aofstsm.dataset",
+        "aofstsm.result",
+        "aofstsm.results",
+        "aofstsm.frames",
+        "hydra_plugins.aofstsm_batch.batch_launcher",
+    ],
+)
+def test_module_imports_alone(module):
+    proc = subprocess.run(
+        [sys.executable, "-c", f"import {module}"], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_importing_the_study_leaves_matplotlibs_backend_alone():
+    code = (
+        "import matplotlib; matplotlib.use('svg'); import aofstsm.study, aofstsm.plotting;"
+        "print(matplotlib.get_backend())"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "svg"
