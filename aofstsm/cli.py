@@ -55,6 +55,7 @@ def run_job(
     overrides=(),
     resume: bool = False,
     metadata: dict | None = None,
+    memory_budget: int | None = None,
 ):
     """Simulate one run and print its status and metrics; returns the result.
 
@@ -73,7 +74,7 @@ def run_job(
     announce_compile(out)
     out(ready_line(ensure_compiled()))
     start = time.perf_counter()
-    result = simulate(config)
+    result = simulate(config, memory_budget=memory_budget)
     wall = time.perf_counter() - start
     if root is not None:
         writer = dataset.DatasetWriter(root, metadata)
@@ -130,7 +131,13 @@ def _hydra_main(cfg: DictConfig):
         study_overrides = [o for o in overrides if not o.startswith("experiment=")]
         from aofstsm.study.runner import run_study_job
 
-        run_study_job(app["study"]["name"], study_overrides, root, out=log.info)
+        run_study_job(
+            app["study"]["name"],
+            study_overrides,
+            root,
+            out=log.info,
+            memory_budget=app["memory_budget"],
+        )
         log.info(f"outputs: {root}")
         return None
     metadata = {
@@ -149,6 +156,7 @@ def _hydra_main(cfg: DictConfig):
         overrides=overrides,
         resume=app["resume"],
         metadata=metadata,
+        memory_budget=app["memory_budget"],
     )
     log.info(f"results: {root} (summary/, timeseries/)")
     if result is None:

@@ -16,7 +16,7 @@ import importlib.resources
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import schema
-from aofstsm.config import RunConfig, from_dict, validate
+from aofstsm.config import ConfigError, RunConfig, from_dict, validate
 
 #: The package that holds ``conf/`` (config groups and ``experiment=`` presets).
 CONF_MODULE = "aofstsm.conf"
@@ -37,6 +37,13 @@ def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     data = dict(data)
     data.pop("hydra", None)
     app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
+    budget = app.get("memory_budget")
+    if budget is not None and (
+        isinstance(budget, bool) or not isinstance(budget, int) or budget <= 0
+    ):
+        raise ConfigError(
+            "memory_budget", budget, "null (80 % of the available memory) or bytes > 0"
+        )
     return validate(from_dict(data)), app
 
 

@@ -613,6 +613,7 @@ def validate(config: RunConfig) -> RunConfig:
     T = _number("T", config.T, low=0.0)
     if T < dt:
         raise ConfigError("T", config.T, f"at least one step: T >= dt = {dt}")
+    _check_steps(dt, T)
     _number("seed", config.seed, low=0, low_open=False, high=2**63, integer=True)
 
     nz = config.noise
@@ -626,6 +627,7 @@ def validate(config: RunConfig) -> RunConfig:
 
     mt = config.metrics
     _number("metrics.transient", mt.transient, low=0.0, low_open=False)
+    _check_transient(mt.transient, T)
     _number("metrics.convergence_tol", mt.convergence_tol, low=0.0)
     _number("metrics.divergence_bound", mt.divergence_bound, low=0.0)
 
@@ -633,4 +635,49 @@ def validate(config: RunConfig) -> RunConfig:
     if not isinstance(out.timeseries, bool):
         raise ConfigError("output.timeseries", out.timeseries, "true or false")
     _number("output.decimation", out.decimation, low=1, low_open=False, integer=True)
+    for rule in RUN_RULES:
+        rule(config)
     return config
+
+
+# --------------------------------------------------------------------------------------------
+# Rules across fields (what cannot run). Each rule is a function of the whole config that raises
+# ConfigError naming the field; RUN_RULES runs after the per-field checks, in order, so a new
+# rule is one function and one line in the list.
+# --------------------------------------------------------------------------------------------
+
+
+def _check_steps(dt: float, T: float) -> None:
+    """``dt`` must divide ``T``: the kernel runs round(T / dt) steps, so a remainder would end
+    the run early (dt = 0.3, T = 1 stopped at 0.9 s)."""
+    steps = T / dt
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise ConfigError(
+            "T",
+            T,
+            f"a whole multiple of dt = {dt} (dt must divide T: T / dt = {steps:.6g} steps)",
+        )
+
+
+def _check_transient(transient: float, T: float) -> None:
+    """Metrics "after the transient" use t >= transient (docs/model.md §8): at or past T they
+    would all be empty (NaN)."""
+    if transient >= T:
+        raise ConfigError(
+            "metrics.transient",
+            transient,
+            f"< T = {T} (the 'after' metrics use t >= metrics.transient)",
+        )
+
+
+def _check_memory(config: RunConfig) -> None:
+    """A run that cannot fit in the machine's memory is refused (:mod:`aofstsm.budget`)."""
+    from aofstsm import budget
+
+    problem = budget.run_problem(config)
+    if problem is not None:
+        raise ConfigError(*problem)
+
+
+#: Whole-config rules, run in order after the per-field checks.
+RUN_RULES = [_check_memory]

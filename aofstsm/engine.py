@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from aofstsm import budget
 from aofstsm import config as cfg
 from aofstsm import metrics as met
 from aofstsm.controllers import CONTROLLER_KINDS
@@ -206,7 +207,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         run_params[r, L.R_GAMMA2] = ct.nu if ct.gamma2 is None else ct.gamma2
         run_params[r, L.R_RHO] = ct.rho
         run_params[r, L.R_MU] = ct.gamma if ct.mu is None else ct.mu
-        run_ints[r, L.I_WINDOW] = c.memory.window_length
+        run_ints[r, L.I_WINDOW] = budget.window_length(c)  # clamped to the steps
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed
         run_ints[r, L.I_SOE_EXACT] = c.memory.soe_exact
@@ -296,7 +297,12 @@ def _chunks(indices: list[int], bytes_per_run: int) -> Iterable[list[int]]:
         yield indices[start : start + size]
 
 
-def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None) -> BatchResult:
+def simulate_batch(
+    configs: Sequence[cfg.RunConfig],
+    threads: int | None = None,
+    *,
+    memory_budget: int | None = None,
+) -> BatchResult:
     """Simulate many runs, in parallel over the batch.
 
     Parameters
@@ -306,6 +312,9 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
         one kernel call.
     threads : int, optional
         Numba threads to use (default: all).
+    memory_budget : int, optional
+        Bytes the call may use (default: 80 % of the machine's available memory); a run or a
+        call estimated above it is refused before anything is allocated (:mod:`aofstsm.budget`).
 
     Returns
     -------
@@ -315,6 +324,11 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     configs = _validate_all(configs)
     if not configs:
         return BatchResult([])
+    live = threads if isinstance(threads, int) and threads > 0 else numba.get_num_threads()
+    problem = budget.call_problem(configs, live, memory_budget)
+    if problem is not None:
+        raise cfg.ConfigError(*problem)
+    budget.warn_if_slow(configs, live)
     ensure_compiled()
     previous_threads = numba.get_num_threads()
     if threads is not None:
@@ -357,7 +371,9 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     return BatchResult(results)
 
 
-def simulate(config: cfg.RunConfig | None = None, **changes) -> Result:
+def simulate(
+    config: cfg.RunConfig | None = None, *, memory_budget: int | None = None, **changes
+) -> Result:
     """Simulate one run.
 
     Parameters
@@ -367,8 +383,10 @@ def simulate(config: cfg.RunConfig | None = None, **changes) -> Result:
     **changes
         Dotted-path overrides applied to ``config``, e.g. ``simulate(**{"controller.beta": 0.5})``
         or, for top-level fields, ``simulate(T=2.0)``.
+    memory_budget : int, optional
+        Bytes the run may use (see :func:`simulate_batch`).
     """
     config = cfg.RunConfig() if config is None else config
     if changes:
         config = cfg.replace(config, **changes)
-    return simulate_batch([config])[0]
+    return simulate_batch([config], memory_budget=memory_budget)[0]

@@ -21,7 +21,12 @@ from typing import Any
 from aofstsm import config as cfg
 
 #: Keys of the app config that are not part of a run (handled by the CLI / launcher).
-APP_KEYS = {"resume": (bool, False), "study": (Any, None)}
+APP_KEYS = {
+    "resume": (bool, False),
+    "study": (Any, None),
+    # Bytes a kernel call may use (null: 80 % of the machine's available memory; aofstsm.budget).
+    "memory_budget": (typing.Optional[int], None),  # noqa: UP045 - OmegaConf reads Optional
+}
 
 SCHEMA_NAME = "aofstsm_schema"
 

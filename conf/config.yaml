@@ -25,6 +25,7 @@ dt: 0.001              # fixed step [s] (paper: RK, 0.001 s)
 T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
 resume: false          # skip runs whose summary row is already in the results directory
+memory_budget: null    # bytes a kernel call may use (null: 80 % of the available memory)
 
 hydra:
   job:

@@ -96,6 +96,7 @@ def run_study(
     threads=None,
     log=print,
     before_compile=None,
+    memory_budget: int | None = None,
 ) -> StudyOutcome:
     """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
     ``output_dir``: the runs as a Parquet dataset (``summary/``, and ``timeseries/`` when figures
@@ -108,7 +109,7 @@ def run_study(
     if settings.get("include"):
         start = time.perf_counter()
         children = [
-            run_study(sub, overrides, output_dir / sub, threads, log, before_compile)
+            run_study(sub, overrides, output_dir / sub, threads, log, before_compile, memory_budget)
             for sub in settings["include"]
         ]
         table = pd.concat([c.table for c in children], ignore_index=True)
@@ -138,7 +139,7 @@ def run_study(
     if before_compile is not None:
         before_compile()
     start = time.perf_counter()
-    batch = simulate_batch(configs, threads=threads)
+    batch = simulate_batch(configs, threads=threads, memory_budget=memory_budget)
     wall = time.perf_counter() - start
     n_div = sum(r.diverged for r in batch)
     log(f"{name}: {len(runs)} runs in {wall:.2f} s ({n_div} diverged) -> {output_dir}")
@@ -180,7 +181,9 @@ def run_study(
     return StudyOutcome(name, table, files)
 
 
-def run_study_job(name: str, overrides, output_dir, out=print) -> StudyOutcome:
+def run_study_job(
+    name: str, overrides, output_dir, out=print, memory_budget: int | None = None
+) -> StudyOutcome:
     """Run a ``conf/experiment/`` study (``aofstsm experiment=NAME``) into ``output_dir``,
     printing the compile notice, the kernel's start-up and a one-line summary through ``out``."""
     from aofstsm.engine import ensure_compiled
@@ -190,7 +193,12 @@ def run_study_job(name: str, overrides, output_dir, out=print) -> StudyOutcome:
     # Every run is validated before the kernel compiles or a file is written; the compile
     # notice comes between the two (run_study's before_compile), so a bad config says nothing.
     outcome = run_study(
-        name, overrides, output_dir, log=out, before_compile=lambda: announce_compile(out)
+        name,
+        overrides,
+        output_dir,
+        log=out,
+        before_compile=lambda: announce_compile(out),
+        memory_budget=memory_budget,
     )
     out(ready_line(ensure_compiled()))
     table = outcome.table
