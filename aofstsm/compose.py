@@ -15,7 +15,7 @@ import importlib.resources
 
 from omegaconf import DictConfig, OmegaConf
 
-from aofstsm import schema
+from aofstsm import budget, schema
 from aofstsm.config import ConfigError, RunConfig, from_dict, validate
 
 #: The package that holds ``conf/`` (config groups and ``experiment=`` presets).
@@ -37,14 +37,18 @@ def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     data = dict(data)
     data.pop("hydra", None)
     app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
-    budget = app.get("memory_budget")
-    if budget is not None and (
-        isinstance(budget, bool) or not isinstance(budget, int) or budget <= 0
-    ):
+    limit = app.get("memory_budget")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit <= 0):
         raise ConfigError(
-            "memory_budget", budget, "null (80 % of the available memory) or bytes > 0"
+            "memory_budget", limit, "null (80 % of the available memory) or bytes > 0"
         )
-    return validate(from_dict(data)), app
+    config = validate(from_dict(data))
+    if limit is not None:
+        # The key's budget, checked here too, so the CLI refuses before compiling (exit 2).
+        problem = budget.run_problem(config, limit)
+        if problem is not None:
+            raise ConfigError(*problem)
+    return config, app
 
 
 def to_run_config(cfg: DictConfig) -> RunConfig:

@@ -56,12 +56,20 @@ class Result:
         return dict(zip(met.METRIC_NAMES, map(float, values), strict=True))
 
     def metric(self, name: str, joint: int | None = None) -> float:
-        """One metric, for a joint (0-based) or overall (``joint=None``)."""
+        """One metric, for a joint (1-based, as the columns ``rmse_after_j1`` …, the CLI's
+        table and the time series' ``joint``) or overall (``joint=None``)."""
         if name not in met.METRIC_NAMES:
             raise KeyError(f"metric {name!r} unknown; known: {list(met.METRIC_NAMES)}")
         if joint is None:
             return self.overall[name]
-        return float(self.metrics[joint, met.METRIC_NAMES.index(name)])
+        n = self.metrics.shape[0]
+        if (
+            isinstance(joint, bool)
+            or not isinstance(joint, int | np.integer)
+            or not 1 <= joint <= n
+        ):
+            raise ValueError(f"joint = {joint!r} is not allowed: 1 to {n} (joints count from 1)")
+        return float(self.metrics[joint - 1, met.METRIC_NAMES.index(name)])
 
     def signal(self, name: str) -> np.ndarray:
         """A time-series signal, shape (n_records, n_joints)."""

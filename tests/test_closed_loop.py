@@ -18,8 +18,8 @@ def test_paper_sf_run_matches_independent_prototype(compiled):
     # ≈ 3.4e-3 rad on joint 1 and ≈ 0.28 rad on joint 2 (N = 0.1 starves joint 2).
     r = aofstsm.simulate(RunConfig(output=NO_SERIES))
     assert r.status == "ok" and r.t_stop == pytest.approx(10.0)
-    assert r.metric("rmse_after", 0) == pytest.approx(3.4e-3, rel=0.05)
-    assert r.metric("rmse_after", 1) == pytest.approx(0.28, rel=0.05)
+    assert r.metric("rmse_after", 1) == pytest.approx(3.4e-3, rel=0.05)
+    assert r.metric("rmse_after", 2) == pytest.approx(0.28, rel=0.05)
     assert np.all(np.isfinite(r.metrics[:, RMSE_AFTER]))
 
 
@@ -27,8 +27,8 @@ def test_well_tuned_config_tracks_tightly(compiled):
     # SPEC §7: N = diag(0.5, 5) tracks to ≈ 4e-6 / 6e-4 rad in SF. Bound stated: < 1e-3 rad.
     r = aofstsm.simulate(RunConfig(output=NO_SERIES), **{"controller.N": (0.5, 5.0)})
     assert r.status == "ok"
-    assert r.metric("rmse_after", 0) < 1e-5
-    assert r.metric("rmse_after", 1) < 1e-3
+    assert r.metric("rmse_after", 1) < 1e-5
+    assert r.metric("rmse_after", 2) < 1e-3
 
 
 def test_output_feedback_with_large_enough_L_tracks(compiled):

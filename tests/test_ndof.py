@@ -202,7 +202,7 @@ def test_closed_loop_planar3_per_joint_gains(compiled):
     assert r.overall["rmse_after"] < 1e-2
     # A list sets each joint: starving joint 1 (N = 0.01) hurts joint 1 most.
     starved = aofstsm.simulate(c.replace(**{"controller.N": (0.01, 0.3, 0.05)}))
-    assert starved.metric("rmse_after", 0) > 5 * r.metric("rmse_after", 0)
+    assert starved.metric("rmse_after", 1) > 5 * r.metric("rmse_after", 1)
 
 
 def test_closed_loop_puma560_sf_and_of(compiled):

@@ -84,7 +84,7 @@ def test_grid_writes_six_rows_matching_simulate(grid):
             assert np.isfinite(row[name])
             np.testing.assert_allclose(row[name], result.overall[name], rtol=1e-12, atol=0)
             np.testing.assert_allclose(
-                row[f"{name}_j2"], result.metric(name, joint=1), rtol=1e-12, atol=0
+                row[f"{name}_j2"], result.metric(name, joint=2), rtol=1e-12, atol=0
             )
     assert "6 runs: 6 ok, 0 diverged, 0 invalid" in proc.stdout
     assert f"results: {sweep_dir}" in proc.stdout
