@@ -476,12 +476,22 @@ def wait_for_idle(max_wait: float, threshold: float = 0.95) -> float:
     return time.perf_counter() - started
 
 
+def default_out(smoke: bool) -> Path:
+    """Where results go without ``--out``: the committed ``benchmarks/results/`` for a full run;
+    a new temporary directory for ``--smoke`` (tiny sizes must never overwrite real numbers)."""
+    if smoke:
+        import tempfile
+
+        return Path(tempfile.mkdtemp(prefix="aofstsm-bench-smoke-"))
+    return ROOT / "benchmarks" / "results"
+
+
 def run(
     smoke: bool = False, out: Path | None = None, print_tables: bool = True, wait_idle: float = 0.0
 ) -> dict:
     """Run the suite; returns ``{"machine", "sizes", "tables": {name: rows}}`` and writes it."""
     sizes = SIZES["smoke" if smoke else "default"]
-    out = Path(out) if out is not None else ROOT / "benchmarks" / "results"
+    out = Path(out) if out is not None else default_out(smoke)
     out.mkdir(parents=True, exist_ok=True)
     waited = wait_for_idle(wait_idle) if wait_idle > 0 else 0.0
     started = time.perf_counter()
@@ -517,6 +527,7 @@ def run(
         tables=tables,
     )
     (out / "results.json").write_text(json.dumps(report, indent=2, default=_json_default))
+    report["out"] = str(out)
     try:
         import pandas as pd
 
@@ -549,7 +560,10 @@ def main(argv=None) -> None:
     )
     parser.add_argument("--smoke", action="store_true", help="tiny sizes: checks the harness only")
     parser.add_argument(
-        "--out", type=Path, default=None, help="results folder (default: benchmarks/results)"
+        "--out",
+        type=Path,
+        default=None,
+        help="results folder (default: benchmarks/results; with --smoke a temporary folder)",
     )
     parser.add_argument(
         "--wait-idle",
@@ -559,7 +573,8 @@ def main(argv=None) -> None:
         help="first wait (at most SECONDS) until the machine is 95%% idle over 5 s",
     )
     args = parser.parse_args(argv)
-    run(smoke=args.smoke, out=args.out, wait_idle=args.wait_idle)
+    report = run(smoke=args.smoke, out=args.out, wait_idle=args.wait_idle)
+    print(f"results: {report['out']}")
 
 
 if __name__ == "__main__":

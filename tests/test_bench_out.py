@@ -1,0 +1,39 @@
+"""``python -m benchmarks.run --smoke`` writes to a temporary directory unless ``--out`` is
+given: tiny-size numbers must never overwrite the committed ``benchmarks/results/``."""
+
+from pathlib import Path
+
+import benchmarks.run as bench
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _stub_suite(monkeypatch):
+    """The harness around the measurements, with every measurement stubbed out."""
+    for name in ("bench_single", "bench_batch", "bench_numpy", "bench_startup"):
+        monkeypatch.setattr(bench, name, lambda *a, **k: [])
+    monkeypatch.setattr(bench, "bench_horizon", lambda *a, **k: ([], []))
+    monkeypatch.setattr(bench, "bench_roofline", lambda *a, **k: [])
+    monkeypatch.setattr(bench, "ensure_compiled", lambda: None)
+    monkeypatch.setattr(bench, "format_table", lambda name, rows: f"## {name}")
+    monkeypatch.setattr(bench, "machine", lambda: {"load_average": [0, 0, 0]})
+    monkeypatch.setattr(bench, "plot_horizon", lambda rows, path: path.write_bytes(b"png"))
+
+
+def test_smoke_without_out_leaves_the_committed_results_alone(monkeypatch, capsys):
+    _stub_suite(monkeypatch)
+    committed = ROOT / "benchmarks" / "results" / "results.json"
+    before = committed.read_bytes()
+    bench.main(["--smoke"])
+    printed = capsys.readouterr().out
+    out = Path(printed.strip().splitlines()[-1].removeprefix("results: "))
+    assert out.is_dir() and (out / "results.json").is_file()
+    assert ROOT not in out.resolve().parents
+    assert committed.read_bytes() == before
+
+
+def test_smoke_with_out_writes_there(monkeypatch, tmp_path, capsys):
+    _stub_suite(monkeypatch)
+    bench.main(["--smoke", "--out", str(tmp_path / "here")])
+    assert (tmp_path / "here" / "results.json").is_file()
+    assert bench.default_out(False) == ROOT / "benchmarks" / "results"
