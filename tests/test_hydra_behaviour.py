@@ -1,0 +1,70 @@
+"""What a Hydra user relies on: each job's ``.log`` file holds the job's lines (Hydra's job
+logging) while the terminal shows them as before; ``--info`` prints once; before a compile the
+command says so."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from aofstsm import MetricsConfig, RunConfig, startup
+
+
+def cli(*args, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "aofstsm", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, **(env or {})),
+    )
+
+
+def test_job_log_file_gets_the_lines_the_terminal_shows(tmp_path, compiled):
+    proc = cli("T=0.2", "metrics.transient=0.1", "output=summary", f"hydra.run.dir={tmp_path}")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    # The terminal: the messages alone, as print wrote them (no logging prefix).
+    assert any(line.startswith("kernel ready in ") for line in lines), proc.stdout
+    assert lines[-1] == f"results: {tmp_path} (summary/, timeseries/)"
+    text = (tmp_path / "aofstsm.log").read_text()
+    assert "kernel ready in " in text and f"results: {tmp_path}" in text
+    assert "rmse_after" in text and "[INFO]" in text  # the file keeps Hydra's timestamped format
+
+
+def test_info_prints_each_line_once():
+    proc = cli("--info")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("Installed Hydra Plugins") == 1
+
+
+def test_kernel_cache_is_read_without_compiling(tmp_path, compiled):
+    assert startup.kernel_is_cached()
+    code = "from aofstsm.startup import kernel_is_cached; print(kernel_is_cached())"
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty")),
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("cached", [False, True])
+def test_compile_notice_comes_before_the_ready_line_only_when_compiling(monkeypatch, cached):
+    from aofstsm import cli as app
+    from aofstsm import engine
+
+    monkeypatch.setattr(startup, "kernel_is_cached", lambda: cached)
+    info = engine.CompileInfo(0.25 if cached else 41.0, cached)
+    monkeypatch.setattr(engine, "ensure_compiled", lambda: info)
+    lines = []
+    app.run_job(RunConfig(T=0.05, metrics=MetricsConfig(transient=0.0)), lines.append)
+    ready = next(i for i, line in enumerate(lines) if line.startswith("kernel ready in"))
+    notices = [i for i, line in enumerate(lines) if "compiling the simulation kernel" in line]
+    assert notices == ([] if cached else [ready - 1])
+    if not cached:
+        assert "first run on this machine" in lines[ready - 1] and " s" in lines[ready - 1]
