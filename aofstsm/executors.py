@@ -7,10 +7,40 @@ call, i.e. one ``prange`` kernel call, wherever it runs.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterable, Iterator, Sequence
+
+import numpy as np
 
 from aofstsm.config import RunConfig
 from aofstsm.result import Result
+
+log = logging.getLogger("aofstsm")
+
+#: Where a local Ray (no ``ray.address``) listens: this machine only.
+LOCAL_RAY_HOST = "127.0.0.1"
+
+
+class ExecutorError(RuntimeError):
+    """An executor that cannot start (e.g. no Ray cluster at ``ray.address``): one line."""
+
+
+def failed_results(configs: Sequence[RunConfig], cause: str) -> list[Result]:
+    """Results for runs whose chunk was lost (its worker died past Ray's retries): status
+    ``failed``, NaN metrics, no time series, so each still gets its row. The cause is logged
+    (logger ``aofstsm``) once per chunk."""
+    import aofstsm.metrics as met
+
+    log.warning("%d runs failed: %s", len(configs), cause)
+    return [
+        Result(
+            config=c,
+            status="failed",
+            t_stop=float("nan"),
+            metrics=np.full((c.n_joints, met.N_METRICS), np.nan),
+        )
+        for c in configs
+    ]
 
 
 def simulate_chunk(configs: Sequence[RunConfig], threads: int | None = None) -> list[Result]:
@@ -53,31 +83,51 @@ class RayExecutor:
     ----------
     address : str, optional
         ``ray.init(address=...)``: ``"auto"`` or ``"ray://head:10001"`` for a running cluster.
-        None starts a local Ray (with ``num_cpus`` CPUs) and shuts it down afterwards.
+        None starts a local Ray (with ``num_cpus`` CPUs) bound to 127.0.0.1, and shuts it down
+        afterwards.
     num_cpus : int, optional
         CPUs of the local Ray (ignored with an address).
     cpus_per_task : int
         CPUs Ray reserves per task; the task runs the kernel on that many Numba threads.
     init_kwargs : dict, optional
         More arguments for ``ray.init`` (e.g. ``runtime_env``).
+    max_retries : int
+        Times Ray re-runs a chunk whose worker or node died (Ray's own retry of system
+        failures). A chunk lost past them comes back as ``failed`` results, never silently.
     """
 
     name = "ray"
 
-    def __init__(self, address=None, num_cpus=None, cpus_per_task=1, init_kwargs=None):
+    def __init__(
+        self, address=None, num_cpus=None, cpus_per_task=1, init_kwargs=None, max_retries=3
+    ):
         import ray
 
         self.ray = ray
         self.cpus_per_task = int(cpus_per_task)
+        self.max_retries = int(max_retries)
         self._started = False
         if not ray.is_initialized():
             kwargs = {"include_dashboard": False, "logging_level": "WARNING"}
             kwargs.update(dict(init_kwargs or {}))
             if address is None:
                 kwargs.setdefault("num_cpus", num_cpus)
-            ray.init(address=address, **kwargs)
+                # A local Ray is for this machine: its node address is the loopback interface.
+                kwargs.setdefault("_node_ip_address", LOCAL_RAY_HOST)
+            try:
+                ray.init(address=address, **kwargs)
+            except (ConnectionError, TimeoutError, RuntimeError, ValueError) as err:
+                if address is None:
+                    raise
+                cause = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+                raise ExecutorError(
+                    f"ray.address = {address!r}: no Ray cluster reachable there ({cause}); "
+                    "start one (ray start --head) or leave ray.address unset for a local Ray"
+                ) from None
             self._started = True
-        self._remote = ray.remote(num_cpus=self.cpus_per_task)(simulate_chunk)
+        self._remote = ray.remote(num_cpus=self.cpus_per_task, max_retries=self.max_retries)(
+            simulate_chunk
+        )
 
     @property
     def slots(self) -> int:
@@ -101,12 +151,23 @@ class RayExecutor:
                 except StopIteration:
                     exhausted = True
                     break
-                pending[self._remote.remote(list(chunk), self.cpus_per_task)] = index
+                chunk = list(chunk)
+                pending[self._remote.remote(chunk, self.cpus_per_task)] = (index, chunk)
             if not pending:
                 break
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
-                yield pending.pop(ref), ray.get(ref)
+                index, chunk = pending.pop(ref)
+                try:
+                    results = ray.get(ref)
+                except ray.exceptions.RayError as err:
+                    # The worker or its node died and Ray's retries are spent (a Python error
+                    # inside the kernel call is not retried): every run of the chunk is kept
+                    # as failed, naming the cause.
+                    text = str(err).strip().splitlines()
+                    cause = f"{type(err).__name__}: {text[0] if text else ''}"
+                    results = failed_results(chunk, f"lost on Ray ({cause})")
+                yield index, results
 
     def close(self) -> None:
         if self._started:

@@ -80,7 +80,12 @@ def main(argv=None) -> dict:
     common = [f"T={args.T:g}", "output=summary"]
     quiet = "hydra.launcher.progress=off"
     startup, _ = cli(
-        "--multirun", "T=0.001", "output=summary", quiet, f"hydra.sweep.dir={work / 's'}"
+        "--multirun",
+        "T=0.001",
+        "metrics.transient=0",
+        "output=summary",
+        quiet,
+        f"hydra.sweep.dir={work / 's'}",
     )
     print(f"start-up (1-job multirun of one step): {startup:.2f} s")
 

@@ -124,8 +124,11 @@ NO_SERIES = aofstsm.OutputConfig(timeseries=False)
 
 
 def bench_config(memory: str, T: float, **changes) -> RunConfig:
+    # The "after" metrics need t >= metrics.transient inside the run (refused otherwise): the
+    # paper's 1 s, or half of a shorter horizon. Metrics do not change the timings.
+    transient = min(1.0, T / 2)
     return RunConfig(T=T, output=NO_SERIES).replace(
-        **{"memory.kind": memory, **OF_NOISE, **changes}
+        **{"memory.kind": memory, "metrics.transient": transient, **OF_NOISE, **changes}
     )
 
 

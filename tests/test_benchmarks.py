@@ -21,7 +21,7 @@ OF_NOISE = {"observer.feedback": "output", "noise.power": 4e-8}
     ],
 )
 def test_numpy_baseline_gives_the_kernels_trajectory(compiled, changes):
-    config = RunConfig(T=1.0).replace(**changes)
+    config = RunConfig(T=1.0).replace(**{"metrics.transient": 0.5, **changes})
     kernel = aofstsm.simulate(config)
     baseline = simulate_numpy(config)
     assert baseline["status"] == kernel.status == "ok"
@@ -34,7 +34,7 @@ def test_numpy_baseline_gives_the_kernels_trajectory(compiled, changes):
 
 def test_numpy_baseline_notices_a_different_config(compiled):
     # The check above can fail: a changed gain moves the trajectory far beyond roundoff.
-    config = RunConfig(T=0.5)
+    config = RunConfig(T=0.5).replace(**{"metrics.transient": 0.25})
     kernel = aofstsm.simulate(config)
     baseline = simulate_numpy(config.replace(**{"controller.k1": 25.0}))
     assert np.abs(baseline["tau"] - kernel.signal("tau")).max() > 1e-6

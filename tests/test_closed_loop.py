@@ -50,7 +50,7 @@ def test_unstable_config_is_flagged_not_crashed(compiled):
 
 
 def test_diverged_run_time_series_is_nan_after_stop(compiled):
-    r = aofstsm.simulate(RunConfig(T=1.0), **{"controller.N": 100.0})
+    r = aofstsm.simulate(RunConfig(T=1.0), **{"controller.N": 100.0, "metrics.transient": 0.5})
     assert r.diverged
     n_done = int(round(r.t_stop / 1e-3))
     assert np.all(np.isnan(r.timeseries[n_done + 1 :]))
@@ -114,9 +114,12 @@ def test_ofstsm_holds_sigma_fixed_and_aofstsm_adapts(compiled):
 
 
 def test_decimation_and_timeseries_off(compiled):
-    full = aofstsm.simulate(RunConfig(T=1.0))
-    dec = aofstsm.simulate(RunConfig(T=1.0, output=aofstsm.OutputConfig(decimation=10)))
-    off = aofstsm.simulate(RunConfig(T=1.0, output=NO_SERIES))
+    short = aofstsm.MetricsConfig(transient=0.5)
+    full = aofstsm.simulate(RunConfig(T=1.0, metrics=short))
+    dec = aofstsm.simulate(
+        RunConfig(T=1.0, metrics=short, output=aofstsm.OutputConfig(decimation=10))
+    )
+    off = aofstsm.simulate(RunConfig(T=1.0, metrics=short, output=NO_SERIES))
     assert full.timeseries.shape[0] == 1000 and dec.timeseries.shape[0] == 100
     np.testing.assert_array_equal(dec.timeseries, full.timeseries[::10])
     np.testing.assert_array_equal(dec.t, full.t[::10])
@@ -149,7 +152,10 @@ def test_metrics_match_time_series(compiled):
 
 
 def test_to_pandas(compiled):
-    batch = aofstsm.simulate_batch([RunConfig(T=0.5), RunConfig(T=0.5, seed=1)])
+    short = aofstsm.MetricsConfig(transient=0.25)
+    batch = aofstsm.simulate_batch(
+        [RunConfig(T=0.5, metrics=short), RunConfig(T=0.5, metrics=short, seed=1)]
+    )
     summary = batch.to_pandas()
     assert list(summary["run_id"]) == [0, 1]
     assert {"controller.beta", "rmse_after", "rmse_after_j2", "status"} <= set(summary.columns)

@@ -18,7 +18,7 @@ from aofstsm.sweep import Job, run_sweep
 
 
 def short(**changes):
-    base = {"T": 0.2, "output.decimation": 5}
+    base = {"T": 0.2, "metrics.transient": 0.1, "output.decimation": 5}
     base.update(changes)
     return aofstsm.RunConfig().replace(**base)
 

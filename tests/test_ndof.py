@@ -239,9 +239,10 @@ def test_mixed_batch_groups_by_plant(compiled):
         trajectory=sines_for(plant, 0.2, 1.0),
         controller=aofstsm.ControllerConfig(N=(0.8, 0.3, 0.05)),
         T=0.5,
+        metrics=aofstsm.MetricsConfig(transient=0.25),
         output=NO_SERIES,
     )
-    two = RunConfig(T=0.5, output=NO_SERIES)
+    two = RunConfig(T=0.5, metrics=aofstsm.MetricsConfig(transient=0.25), output=NO_SERIES)
     batch = aofstsm.simulate_batch([two, three, two])
     assert [r.metrics.shape[0] for r in batch] == [2, 3, 2]
     np.testing.assert_array_equal(batch[0].metrics, batch[2].metrics)

@@ -93,7 +93,9 @@ def test_closed_loop_metrics_equal_full_memory_to_4_digits(compiled, feedback, b
 
 def test_fit_is_cached_once_per_distinct_alpha_and_horizon(compiled):
     soe_fit.cache_clear()
-    base = RunConfig(T=0.5, output=NO_SERIES).replace(**{"memory.kind": "soe"})
+    base = RunConfig(T=0.5, output=NO_SERIES).replace(
+        **{"memory.kind": "soe", "metrics.transient": 0.25}
+    )
     configs = [
         base.replace(**{"controller.beta": 0.5, "seed": 1}),
         base.replace(**{"controller.beta": 0.5, "controller.nu": 0.6}),

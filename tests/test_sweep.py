@@ -150,6 +150,7 @@ def test_invalid_jobs_are_reported_and_do_not_stop_the_others(tmp_path):
         "controller.beta=0.5,1.5",
         "controller.nu=0.8,abc",
         "T=0.2",
+        "metrics.transient=0.1",
         "output=summary",
         check=False,
     )
@@ -166,7 +167,7 @@ def test_invalid_jobs_are_reported_and_do_not_stop_the_others(tmp_path):
 
 
 def test_resume_skips_finished_runs(tmp_path):
-    args = ["T=0.2", "output=decimated"]
+    args = ["T=0.2", "metrics.transient=0.1", "output=decimated"]
     multirun(tmp_path, "controller.beta=0.1,0.5", *args)
     first = dataset.part_files(tmp_path)
     proc = multirun(tmp_path, "controller.beta=0.1,0.5,0.7", *args, "resume=true")
@@ -185,6 +186,7 @@ def test_sweep_grammar_glob_range_and_yaml_params(tmp_path):
         "controller=glob(*)",
         "controller.beta=range(0.2,0.7,0.25)",
         "T=0.2",
+        "metrics.transient=0.1",
         "output=summary",
     )
     df = load(tmp_path / "g")
@@ -203,13 +205,14 @@ def test_sweep_grammar_glob_range_and_yaml_params(tmp_path):
         "seed=${hydra:job.num}",
         "++metrics.transient=0.1",
         "T=0.2",
+        "metrics.transient=0.1",
         "output=summary",
         "hydra.launcher.job_dirs=true",
     )
     df = load(tmp_path / "i")
     assert list(df["seed"]) == [0, 1] and (df["metrics.transient"] == 0.1).all()
     assert "controller.beta=0.5" in (tmp_path / "i" / "1" / ".hydra" / "overrides.yaml").read_text()
-    multirun(tmp_path / "y", "experiment=paper_beta", "T=0.2")
+    multirun(tmp_path / "y", "experiment=paper_beta", "T=0.2", "metrics.transient=0.1")
     df = load(tmp_path / "y")
     assert sorted(df["controller.beta"]) == [0.1, 0.5, 0.99]
     assert (df["output.decimation"] == 10).all()
@@ -254,6 +257,7 @@ def test_basic_launcher_reports_an_invalid_job_and_runs_the_others(tmp_path):
         "hydra/launcher=basic",
         "controller.beta=0.5,1.5",
         "T=0.2",
+        "metrics.transient=0.1",
         "output=summary",
         check=False,
     )

@@ -339,7 +339,7 @@ class BatchLauncher(Launcher):
     def launch(self, job_overrides, initial_job_idx: int):
         from aofstsm.compose import split_app_config
         from aofstsm.config import ConfigError, from_dict
-        from aofstsm.executors import make_executor
+        from aofstsm.executors import ExecutorError, make_executor
         from aofstsm.schema import APP_KEYS
         from aofstsm.sweep import Job, run_sweep
 
@@ -395,7 +395,11 @@ class BatchLauncher(Launcher):
                 log.error(f"#{job.num} {' '.join(job.overrides)}: invalid: {job.error}")
 
         ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
-        executor = make_executor(self.executor, self.threads, ray_options)
+        try:
+            executor = make_executor(self.executor, self.threads, ray_options)
+        except ExecutorError as err:  # e.g. ray.address with no cluster there: one line
+            print(f"aofstsm: {err}", file=sys.stderr)
+            sys.exit(1)
         metadata = {
             "aofstsm.config": config_text,
             "aofstsm.sweep": json.dumps(
