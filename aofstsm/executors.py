@@ -7,7 +7,9 @@ call, i.e. one ``prange`` kernel call, wherever it runs.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
 from collections.abc import Iterable, Iterator, Sequence
 
 import numpy as np
@@ -23,6 +25,48 @@ LOCAL_RAY_HOST = "127.0.0.1"
 
 class ExecutorError(RuntimeError):
     """An executor that cannot start (e.g. no Ray cluster at ``ray.address``): one line."""
+
+
+@contextlib.contextmanager
+def _loopback_only(active: bool):
+    """While a local Ray starts: its node on 127.0.0.1, so the GCS, raylet, object manager
+    and workers listen on the loopback interface only (Ray's own mode for single-machine
+    platforms, ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``; its processes inherit it). With no
+    authentication in Ray, all interfaces would let anyone on the network run code here."""
+    if not active:
+        yield
+        return
+    from ray._private import ray_constants
+
+    env = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+    before_env, before_flag = os.environ.get(env), ray_constants.ENABLE_RAY_CLUSTER
+    os.environ[env] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        yield
+    finally:
+        ray_constants.ENABLE_RAY_CLUSTER = before_flag
+        if before_env is None:
+            os.environ.pop(env, None)
+        else:
+            os.environ[env] = before_env
+
+
+def _check_reachable(address, timeout: float = 5.0) -> None:
+    """Fail fast on ``host:port`` or ``ray://host:port`` with nothing listening: Ray's own
+    connect retries for minutes, printing warnings, before it gives up."""
+    import socket
+
+    if address is None or address == "auto":
+        return  # None: a local Ray; "auto": Ray looks for a local cluster and says if none
+    hostport = str(address).removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        return  # not host:port: let ray.init judge it
+    try:
+        socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout).close()
+    except OSError as err:
+        raise ConnectionError(f"nothing answers at {hostport}: {err.strerror or err}") from None
 
 
 def failed_results(configs: Sequence[RunConfig], cause: str) -> list[Result]:
@@ -112,10 +156,10 @@ class RayExecutor:
             kwargs.update(dict(init_kwargs or {}))
             if address is None:
                 kwargs.setdefault("num_cpus", num_cpus)
-                # A local Ray is for this machine: its node address is the loopback interface.
-                kwargs.setdefault("_node_ip_address", LOCAL_RAY_HOST)
             try:
-                ray.init(address=address, **kwargs)
+                _check_reachable(address)
+                with _loopback_only(address is None):
+                    ray.init(address=address, **kwargs)
             except (ConnectionError, TimeoutError, RuntimeError, ValueError) as err:
                 if address is None:
                     raise
