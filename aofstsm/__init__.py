@@ -4,6 +4,7 @@ Public API: :func:`simulate`, :func:`simulate_batch`, the typed :class:`RunConfi
 array-level helpers for the parts (GL operators, the differentiator, the plant's terms).
 """
 
+from aofstsm import arm_checks as _arm_checks  # noqa: F401 - registers M(q0) validation
 from aofstsm._version import __version__
 from aofstsm.config import (
     ConfigError,

@@ -15,6 +15,7 @@ into the sweep directory's dataset, so both launchers leave the same layout.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -113,6 +114,7 @@ def _hydra_main(cfg: DictConfig):
     multirun, root, job, overrides = _job_context()
     data = OmegaConf.to_container(cfg, resolve=True)
     try:
+        _refuse_empty_plant_file()
         config, app = split_app_config(data)
     except ConfigError as err:
         if not multirun:
@@ -175,18 +177,77 @@ def version_text() -> str:
     return f"aofstsm {aofstsm.__version__} (Hydra {version('hydra-core')})"
 
 
+def _refuse_empty_plant_file() -> None:
+    """An empty ``plant=NAME`` file would compose to the schema's defaults (the paper's arm)
+    without a word: refuse it, naming the file."""
+    from hydra._internal.config_repository import ConfigRepository
+    from hydra._internal.config_search_path_impl import ConfigSearchPathImpl
+    from hydra.core.hydra_config import HydraConfig
+
+    runtime = HydraConfig.get().runtime
+    choice = runtime.choices.get("plant")
+    if not choice:
+        return
+    # The job's own search path (hydra.searchpath included), as Hydra composed it.
+    path = ConfigSearchPathImpl()
+    for source in runtime.config_sources:
+        path.append(source.provider, f"{source.schema}://{source.path}")
+    loaded = ConfigRepository(path).load_config(f"plant/{choice}")
+    if loaded is None:
+        return
+    body = {k: v for k, v in OmegaConf.to_container(loaded.config).items() if k != "defaults"}
+    if not body:
+        where = f"{loaded.path}/plant/{choice}.yaml"
+        raise ConfigError("plant", choice, f"a plant file that defines the arm; {where} is empty")
+
+
+def _say(err: BaseException) -> str:
+    """One line for an error at the boundary (Hydra composition, YAML, a config file)."""
+    import yaml
+
+    from aofstsm.config import yaml_problem
+
+    if isinstance(err, yaml.YAMLError):
+        mark = getattr(err, "problem_mark", None)
+        name = getattr(mark, "name", None) or "a config file"
+        return f"config file {name}: {yaml_problem(err)}"
+    text = " ".join(line.strip() for line in str(err).splitlines() if line.strip())
+    return text or type(err).__name__
+
+
 def main():
     """Console-script entry point.
 
     No ``logging.basicConfig`` here: Hydra configures logging (its job logging writes each
-    job's ``.log``); a handler installed before it would print every line twice.
+    job's ``.log``); a handler installed before it would print every line twice. Errors while
+    composing (a YAML syntax error in a config file, an unknown key, a missing file) come here
+    and are said in one line, exit status 1 (2 for an invalid value); ``HYDRA_FULL_ERROR=1``
+    shows Hydra's traceback instead.
     """
     if "--version" in sys.argv[1:]:
         print(version_text())
         return
     if "--hydra-version" in sys.argv[1:]:
         sys.argv = [a if a != "--hydra-version" else "--version" for a in sys.argv]
-    _hydra_main()
+    import yaml
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    full = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises, and this says it in one line
+    try:
+        _hydra_main()
+    except ConfigError as err:
+        if full:
+            raise
+        print(f"aofstsm: invalid config: {err}", file=sys.stderr)
+        sys.exit(2)
+    except (yaml.YAMLError, HydraException, OmegaConfBaseException) as err:
+        if full:
+            raise
+        print(f"aofstsm: {_say(err)}", file=sys.stderr)
+        print("(HYDRA_FULL_ERROR=1 shows the traceback)", file=sys.stderr)
+        sys.exit(1)
 
 
 if __name__ == "__main__":

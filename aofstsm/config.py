@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any
@@ -34,7 +35,31 @@ class ConfigError(ValueError):
         self.field = field_name
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field_name} = {value!r} is not allowed: {allowed}")
+        super().__init__(f"{field_name} = {short_repr(value)} is not allowed: {allowed}")
+
+
+#: Longest value a message shows in full (a 10-million-value list must not become the message).
+MESSAGE_VALUE_CHARS = 200
+
+
+def short_repr(value, limit: int = MESSAGE_VALUE_CHARS) -> str:
+    """``repr(value)``, cut to about ``limit`` characters with the full length said."""
+    if isinstance(value, (list, tuple)) and len(value) > limit:
+        value = type(value)(value[:limit])  # don't build a huge repr just to cut it
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit - 40]}... ({len(text)} characters)"
+
+
+class ConfigFileError(ConfigError):
+    """A config file that cannot be read as a config: names the file and the problem."""
+
+    def __init__(self, path, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        ValueError.__init__(self, f"config file {self.path}: {problem}")
+        self.field, self.value, self.allowed = "file", self.path, problem
 
 
 @dataclass(frozen=True)
@@ -290,18 +315,72 @@ def _links_from(value, name):
     )
 
 
+#: Largest arm file read [bytes], and most values it may expand to (YAML aliases can nest a
+#: 1.4 KB file into millions of values).
+ARM_FILE_BYTES = 1 << 20
+ARM_FILE_VALUES = 100_000
+
+
+def _expanded_values(data, limit: int) -> int:
+    """How many scalars ``data`` holds once aliases are expanded, counting up to ``limit``."""
+    count, stack = 0, [data]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, Mapping):
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple)):
+            stack.extend(item)
+        else:
+            count += 1
+        if count + len(stack) > limit:
+            return limit + 1
+    return count
+
+
+def read_arm_file(path) -> dict:
+    """The mapping of an arm file, or :class:`ConfigFileError` naming the file and problem
+    (missing, too big, YAML syntax, unknown tag, empty, alias expansion past the cap)."""
+    import yaml
+
+    try:
+        size = os.path.getsize(path)
+        if size > ARM_FILE_BYTES:
+            raise ConfigFileError(path, f"{size} bytes, more than the {ARM_FILE_BYTES} allowed")
+        with open(path) as fh:
+            data = yaml.safe_load(fh)
+    except OSError as err:
+        raise ConfigFileError(path, err.strerror or str(err)) from None
+    except yaml.YAMLError as err:
+        raise ConfigFileError(path, yaml_problem(err)) from None
+    if data is None:
+        raise ConfigFileError(path, "empty (an arm file holds kind: serial and its links)")
+    if not isinstance(data, Mapping):
+        raise ConfigFileError(path, f"a mapping of plant fields, not {type(data).__name__}")
+    if _expanded_values(data, ARM_FILE_VALUES) > ARM_FILE_VALUES:
+        raise ConfigFileError(
+            path, f"expands to more than {ARM_FILE_VALUES} values (nested YAML aliases?)"
+        )
+    return data
+
+
+def yaml_problem(err) -> str:
+    """One line from a PyYAML error: what went wrong and where (line, column)."""
+    mark = getattr(err, "problem_mark", None)
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+    context = getattr(err, "context", None)
+    return f"{context + ': ' if context else ''}{problem}{where}"
+
+
 def load_arm(path, **changes) -> PlantConfig:
     """A serial arm from a YAML file of DH rows (the format of ``conf/plant/*.yaml``).
 
     The file holds :class:`PlantConfig` fields (``kind: serial``, ``convention``, ``links`` …);
     ``changes`` override fields; ``q0`` defaults to 0 on every joint. The result is validated.
+    A file that cannot be read as an arm raises :class:`ConfigFileError` (one line).
     """
-    import yaml
-
-    with open(path) as fh:
-        data = yaml.safe_load(fh)
-    if isinstance(data, Mapping):
-        data.setdefault("q0", 0.0)
+    data = dict(read_arm_file(path))
+    data.setdefault("q0", 0.0)
     plant = _from_mapping(PlantConfig, data, "plant.")
     plant = dataclasses.replace(plant, **changes) if changes else plant
     validate(RunConfig(plant=plant, trajectory=TrajectoryConfig(kind="sines")))
