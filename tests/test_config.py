@@ -51,6 +51,7 @@ BAD_VALUES = [
     ("noise.power", -1e-8, ">= 0.0"),
     ("noise.sample_time", 1.5e-3, "whole multiple of dt"),
     ("metrics.transient", -1.0, ">= 0.0"),
+    ("metrics.transient", 10.0, "< T = 10.0"),
     ("metrics.convergence_tol", 0.0, "> 0.0"),
     ("metrics.divergence_bound", 0.0, "> 0.0"),
     ("output.timeseries", "yes", "true or false"),

@@ -414,6 +414,10 @@ class BatchLauncher(Launcher):
                 }
             ),
         }
+        if self.executor == "local" and any(job.error is None for job in jobs):
+            from aofstsm.startup import announce_compile
+
+            announce_compile(lambda line: print(f"aofstsm: {line}", flush=True))
         report = run_sweep(
             jobs,
             sweep_dir,
