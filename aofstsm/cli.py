@@ -15,6 +15,7 @@ into the sweep directory's dataset, so both launchers leave the same layout.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,27 +24,15 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
-from aofstsm import schema
-from aofstsm.config import ConfigError, RunConfig, from_dict, validate
+from aofstsm.compose import CONF_PATH, conf_dir, split_app_config, to_run_config
+from aofstsm.config import ConfigError, RunConfig
+
+__all__ = ["CONF_DIR", "main", "run_job", "split_app_config", "to_run_config"]
 
 log = logging.getLogger("aofstsm")
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-
-schema.register()
-
-
-def split_app_config(data: dict) -> tuple[RunConfig, dict]:
-    """A composed plain config → (validated :class:`RunConfig`, app keys such as ``resume``)."""
-    data = dict(data)
-    data.pop("hydra", None)
-    app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
-    return validate(from_dict(data)), app
-
-
-def to_run_config(cfg: DictConfig) -> RunConfig:
-    """Hydra's composed config → validated :class:`RunConfig` (raises :class:`ConfigError`)."""
-    return split_app_config(OmegaConf.to_container(cfg, resolve=True))[0]
+#: Where ``conf/`` is on this installation (found through the package ``aofstsm.conf``).
+CONF_DIR = conf_dir()
 
 
 def format_metrics(result) -> str:
@@ -67,6 +56,7 @@ def run_job(
     overrides=(),
     resume: bool = False,
     metadata: dict | None = None,
+    memory_budget: int | None = None,
 ):
     """Simulate one run and print its status and metrics; returns the result.
 
@@ -76,15 +66,16 @@ def run_job(
     """
     from aofstsm import dataset
     from aofstsm.engine import ensure_compiled, simulate
+    from aofstsm.startup import announce_compile, ready_line
 
     rid = dataset.run_id(config)
     if root is not None and resume and rid in dataset.written_run_ids(root):
         out(f"run {rid} is already in {root}/summary (resume): not simulated again")
         return None
-    info = ensure_compiled()
-    out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
+    announce_compile(out)
+    out(ready_line(ensure_compiled()))
     start = time.perf_counter()
-    result = simulate(config)
+    result = simulate(config, memory_budget=memory_budget)
     wall = time.perf_counter() - start
     if root is not None:
         writer = dataset.DatasetWriter(root, metadata)
@@ -98,27 +89,6 @@ def run_job(
     )
     out(format_metrics(result))
     return result
-
-
-def run_study_job(name: str, overrides, output_dir, out=print):
-    """Run a ``conf/experiment/`` study (``aofstsm experiment=NAME``) into ``output_dir``."""
-    from aofstsm.engine import ensure_compiled
-    from aofstsm.study import run_study
-
-    start = time.perf_counter()
-    # Every run is validated (simulate_batch) before the kernel is compiled or a file written.
-    outcome = run_study(name, overrides, output_dir, log=out)
-    info = ensure_compiled()
-    out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
-    table = outcome.table
-    out(
-        f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "
-        f"{time.perf_counter() - start:.1f} s"
-    )
-    report = Path(output_dir) / "REPORT.md"
-    if report.exists():
-        out(f"report: {report}")
-    return outcome
 
 
 def _job_context():
@@ -135,7 +105,7 @@ def _job_context():
     return multirun, Path(str(root)).absolute(), job, overrides
 
 
-@hydra.main(version_base=None, config_path=CONF_DIR, config_name="config")
+@hydra.main(version_base=None, config_path=CONF_PATH, config_name="config")
 def _hydra_main(cfg: DictConfig):
     import json
 
@@ -144,6 +114,7 @@ def _hydra_main(cfg: DictConfig):
     multirun, root, job, overrides = _job_context()
     data = OmegaConf.to_container(cfg, resolve=True)
     try:
+        _refuse_empty_plant_file()
         config, app = split_app_config(data)
     except ConfigError as err:
         if not multirun:
@@ -160,8 +131,16 @@ def _hydra_main(cfg: DictConfig):
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
         # directory; inside --multirun each job is one run of its grid.
         study_overrides = [o for o in overrides if not o.startswith("experiment=")]
-        run_study_job(app["study"]["name"], study_overrides, root)
-        print(f"outputs: {root}")
+        from aofstsm.study.runner import run_study_job
+
+        run_study_job(
+            app["study"]["name"],
+            study_overrides,
+            root,
+            out=log.info,
+            memory_budget=app["memory_budget"],
+        )
+        log.info(f"outputs: {root}")
         return None
     metadata = {
         "aofstsm.config": OmegaConf.to_yaml(cfg),
@@ -169,10 +148,19 @@ def _hydra_main(cfg: DictConfig):
             {"overrides": overrides, "launcher": "task function", "multirun": multirun}
         ),
     }
+    # Through logging, so Hydra's job logging puts every line in the job's .log file too; its
+    # console handler prints the message alone (conf/config.yaml), as print did.
     result = run_job(
-        config, root=root, job=job, overrides=overrides, resume=app["resume"], metadata=metadata
+        config,
+        log.info,
+        root=root,
+        job=job,
+        overrides=overrides,
+        resume=app["resume"],
+        metadata=metadata,
+        memory_budget=app["memory_budget"],
     )
-    print(f"results: {root} (summary/, timeseries/)")
+    log.info(f"results: {root} (summary/, timeseries/)")
     if result is None:
         return None
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
@@ -180,10 +168,86 @@ def _hydra_main(cfg: DictConfig):
     return row
 
 
+def version_text() -> str:
+    """``aofstsm --version``: aofstsm's version, with Hydra's (also ``--hydra-version``)."""
+    from importlib.metadata import version
+
+    import aofstsm
+
+    return f"aofstsm {aofstsm.__version__} (Hydra {version('hydra-core')})"
+
+
+def _refuse_empty_plant_file() -> None:
+    """An empty ``plant=NAME`` file would compose to the schema's defaults (the paper's arm)
+    without a word: refuse it, naming the file."""
+    from hydra._internal.config_repository import ConfigRepository
+    from hydra._internal.config_search_path_impl import ConfigSearchPathImpl
+    from hydra.core.hydra_config import HydraConfig
+
+    runtime = HydraConfig.get().runtime
+    choice = runtime.choices.get("plant")
+    if not choice:
+        return
+    # The job's own search path (hydra.searchpath included), as Hydra composed it.
+    path = ConfigSearchPathImpl()
+    for source in runtime.config_sources:
+        path.append(source.provider, f"{source.schema}://{source.path}")
+    loaded = ConfigRepository(path).load_config(f"plant/{choice}")
+    if loaded is None:
+        return
+    body = {k: v for k, v in OmegaConf.to_container(loaded.config).items() if k != "defaults"}
+    if not body:
+        where = f"{loaded.path}/plant/{choice}.yaml"
+        raise ConfigError("plant", choice, f"a plant file that defines the arm; {where} is empty")
+
+
+def _say(err: BaseException) -> str:
+    """One line for an error at the boundary (Hydra composition, YAML, a config file)."""
+    import yaml
+
+    from aofstsm.config import yaml_problem
+
+    if isinstance(err, yaml.YAMLError):
+        mark = getattr(err, "problem_mark", None)
+        name = getattr(mark, "name", None) or "a config file"
+        return f"config file {name}: {yaml_problem(err)}"
+    text = " ".join(line.strip() for line in str(err).splitlines() if line.strip())
+    return text or type(err).__name__
+
+
 def main():
-    """Console-script entry point."""
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
-    _hydra_main()
+    """Console-script entry point.
+
+    No ``logging.basicConfig`` here: Hydra configures logging (its job logging writes each
+    job's ``.log``); a handler installed before it would print every line twice. Errors while
+    composing (a YAML syntax error in a config file, an unknown key, a missing file) come here
+    and are said in one line, exit status 1 (2 for an invalid value); ``HYDRA_FULL_ERROR=1``
+    shows Hydra's traceback instead.
+    """
+    if "--version" in sys.argv[1:]:
+        print(version_text())
+        return
+    if "--hydra-version" in sys.argv[1:]:
+        sys.argv = [a if a != "--hydra-version" else "--version" for a in sys.argv]
+    import yaml
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    full = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises, and this says it in one line
+    try:
+        _hydra_main()
+    except ConfigError as err:
+        if full:
+            raise
+        print(f"aofstsm: invalid config: {err}", file=sys.stderr)
+        sys.exit(2)
+    except (yaml.YAMLError, HydraException, OmegaConfBaseException) as err:
+        if full:
+            raise
+        print(f"aofstsm: {_say(err)}", file=sys.stderr)
+        print("(HYDRA_FULL_ERROR=1 shows the traceback)", file=sys.stderr)
+        sys.exit(1)
 
 
 if __name__ == "__main__":

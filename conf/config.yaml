@@ -25,10 +25,20 @@ dt: 0.001              # fixed step [s] (paper: RK, 0.001 s)
 T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
 resume: false          # skip runs whose summary row is already in the results directory
+memory_budget: null    # bytes a kernel call may use (null: 80 % of the available memory)
 
 hydra:
   job:
     name: aofstsm
+  # Hydra's job logging: each job's .log file gets every line with a timestamp; the terminal
+  # shows the message alone, as the command has always printed it.
+  job_logging:
+    formatters:
+      message:
+        format: "%(message)s"
+    handlers:
+      console:
+        formatter: message
   help:
     app_name: aofstsm
     header: |
