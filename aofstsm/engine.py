@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ import numpy as np
 
 from aofstsm import config as cfg
 from aofstsm import metrics as met
+from aofstsm import stop
 from aofstsm.controllers import CONTROLLER_KINDS
 from aofstsm.controllers.super_twisting import N_JOINT_GAINS
 from aofstsm.fractional import MEMORY_KINDS
@@ -165,13 +167,30 @@ class KernelArgs:
     trajectory_params: np.ndarray
 
     def allocate_outputs(self):
+        """Outputs of one call: status starts NOT_RUN and t_stop NaN, so a slot no run wrote
+        can never read as a finished run (model §2)."""
         B, n = self.initial_state.shape[:2]
         return (
             np.full((B, n, met.N_METRICS), np.nan),
-            np.zeros(B, dtype=np.int64),
-            np.zeros(B),
+            np.full(B, L.STATUS_NOT_RUN, dtype=np.int64),
+            np.full(B, np.nan),
             np.zeros((B, self.n_records, n, len(L.SIGNAL_NAMES))),
         )
+
+    def history_bytes(self, r: int) -> int:
+        """Bytes run ``r`` allocates inside the kernel for its fractional memory (history and
+        GL weights), the buffers that dominate a long run."""
+        from aofstsm.fractional.gl import buffer_length, weights_length
+
+        kind = int(self.structure[L.K_MEMORY])
+        n = self.initial_state.shape[1]
+        window = int(self.run_ints[r, L.I_WINDOW])
+        exact = int(self.run_ints[r, L.I_SOE_EXACT])
+        terms = self.memory_coeffs.shape[1] // 2
+        hist = buffer_length.py_func(kind, self.n_steps, window, exact, terms)
+        fonftsm = int(self.structure[L.K_CONTROLLER]) == CONTROLLER_KINDS["fonftsm"]
+        weights = 2 * weights_length.py_func(kind, self.n_steps, window, exact)
+        return 8 * (n * hist * (2 if fonftsm else 1) + weights)
 
 
 def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
@@ -238,9 +257,10 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     )
 
 
-def call_kernel(args: KernelArgs):
-    """Run the batch kernel on packed arrays; returns (metrics, status, t_stop, timeseries)."""
-    outputs = args.allocate_outputs()
+def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None, outputs=None):
+    """Run the batch kernel on packed arrays in this thread; returns (metrics, status, t_stop,
+    timeseries). ``stop_flag`` (int64, shape (1,)): default a fresh zero flag."""
+    outputs = args.allocate_outputs() if outputs is None else outputs
     run_batch(
         args.structure,
         args.n_steps,
@@ -254,8 +274,59 @@ def call_kernel(args: KernelArgs):
         args.trajectory_params,
         args.memory_coeffs,
         *outputs,
+        np.zeros(1, dtype=np.int64) if stop_flag is None else stop_flag,
     )
     return outputs
+
+
+def _kernel_in_worker(args: KernelArgs, outputs, threads: int):
+    # Numba's thread count is per thread: set it where the kernel is called.
+    numba.set_num_threads(threads)
+    call_kernel(args, stop.FLAG, outputs)
+
+
+def _need(args: KernelArgs, r: int) -> str:
+    need = args.history_bytes(r)
+    return (
+        f"{need / 2**30:.3g} GiB of fractional-memory history and GL weights "
+        f"for {args.n_steps} steps"
+    )
+
+
+def check_slots(args: KernelArgs, status, t_stop, stopped: bool) -> list[tuple[str, str]]:
+    """``(status name, message)`` of every slot after a kernel call (model §2).
+
+    A slot still NOT_RUN was interrupted before it started (after a stop request) or failed
+    (no stop: its per-run buffers could not be allocated, an error Numba drops on a ``prange``
+    worker); a slot that says OK but did not reach T failed.
+    """
+    T = args.n_steps * args.h
+    out = []
+    for j in range(status.shape[0]):
+        code = int(status[j])
+        ts = float(t_stop[j])
+        if code == L.STATUS_NOT_RUN:
+            if stopped:
+                out.append(("interrupted", "interrupted before it started"))
+                continue
+            out.append(
+                (
+                    "failed",
+                    "the run did not start: the kernel could not allocate its per-run buffers "
+                    f"({_need(args, j)})",
+                )
+            )
+        elif code == L.STATUS_OK and not (math.isfinite(ts) and math.isclose(ts, T)):
+            out.append(
+                ("failed", f"the kernel reported ok but stopped at t = {ts:g} s of T = {T:g} s")
+            )
+        elif code == L.STATUS_INTERRUPTED:
+            out.append(("interrupted", f"interrupted at t = {ts:g} s"))
+        elif code in (L.STATUS_OK, L.STATUS_DIVERGED):
+            out.append((L.STATUS_NAMES[code], ""))
+        else:
+            out.append(("failed", f"the kernel wrote an unknown status code {code}"))
+    return out
 
 
 def ensure_compiled() -> CompileInfo:
@@ -296,6 +367,70 @@ def _chunks(indices: list[int], bytes_per_run: int) -> Iterable[list[int]]:
         yield indices[start : start + size]
 
 
+def _unfinished(config: cfg.RunConfig, status: str, message: str) -> Result:
+    n = config.n_joints
+    return Result(
+        config, status, float("nan"), np.full((n, met.N_METRICS), np.nan), message=message
+    )
+
+
+def _run_chunk(configs: list[cfg.RunConfig], threads: int) -> list[Result]:
+    """One kernel call over ``configs`` (one structure), in a worker thread; every slot checked.
+
+    A chunk whose outputs cannot be allocated, or whose kernel call raises (Numba raises a
+    lone run's allocation error as ``SystemError``), is retried run by run, so that one run
+    that cannot run is one ``failed`` result and the others still run.
+    """
+    if stop.requested() is not None:
+        return [_unfinished(c, "interrupted", "interrupted before it started") for c in configs]
+    start = time.perf_counter()
+    args = kernel_args(configs)
+    try:
+        outputs = args.allocate_outputs()
+    except MemoryError as err:
+        if len(configs) > 1:
+            return [r for c in configs for r in _run_chunk([c], threads)]
+        need = args.n_records * configs[0].n_joints * len(L.SIGNAL_NAMES) * 8
+        return [
+            _unfinished(
+                configs[0],
+                "failed",
+                f"could not allocate its time series ({need / 2**30:.3g} GiB; "
+                f"output=summary or a larger output.decimation needs less): {err}",
+            )
+        ]
+    try:
+        stop.run_in_thread(_kernel_in_worker, args, outputs, threads)
+    except Exception as err:
+        if len(configs) > 1:
+            return [r for c in configs for r in _run_chunk([c], threads)]
+        return [
+            _unfinished(
+                configs[0],
+                "failed",
+                f"the kernel raised {type(err).__name__} ({_need(args, 0)}): {err}",
+            )
+        ]
+    metrics, status, t_stop, series = outputs
+    wall = (time.perf_counter() - start) / len(configs)
+    first = configs[0]
+    t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h
+    checked = check_slots(args, status, t_stop, stop.requested() is not None)
+    return [
+        Result(
+            config=c,
+            status=name,
+            t_stop=float(t_stop[j]),
+            metrics=metrics[j],
+            t=t if first.output.timeseries else None,
+            timeseries=series[j] if first.output.timeseries else None,
+            wall_time=wall,
+            message=message,
+        )
+        for j, (c, (name, message)) in enumerate(zip(configs, checked, strict=True))
+    ]
+
+
 def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None) -> BatchResult:
     """Simulate many runs, in parallel over the batch.
 
@@ -322,38 +457,28 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
             raise cfg.ConfigError(
                 "threads", threads, f"an integer 1 <= threads <= {numba.config.NUMBA_NUM_THREADS}"
             )
-        numba.set_num_threads(threads)
     results: list[Result | None] = [None] * len(configs)
     groups: dict[tuple, list[int]] = {}
     for index, c in enumerate(configs):
         groups.setdefault(structure_key(c), []).append(index)
-    try:
+    with stop.signals() as outermost:
         for indices in groups.values():
             first = configs[indices[0]]
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
-                if threads is None:
+                if threads is not None:
+                    n_threads = threads
+                else:
                     # prange spreads runs, not steps: a lone run gains nothing from more
                     # threads (the batch table of benchmarks/README.md, 1 run: efficiency 0.5),
                     # so it does not wake the thread pool.
-                    numba.set_num_threads(1 if len(chunk) == 1 else previous_threads)
-                start = time.perf_counter()
-                args = kernel_args([configs[i] for i in chunk])
-                metrics, status, t_stop, series = call_kernel(args)
-                wall = (time.perf_counter() - start) / len(chunk)
-                t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h
-                for j, i in enumerate(chunk):
-                    results[i] = Result(
-                        config=configs[i],
-                        status=L.STATUS_NAMES[int(status[j])],
-                        t_stop=float(t_stop[j]),
-                        metrics=metrics[j],
-                        t=t if first.output.timeseries else None,
-                        timeseries=series[j] if first.output.timeseries else None,
-                        wall_time=wall,
-                    )
-    finally:
-        numba.set_num_threads(previous_threads)
+                    n_threads = 1 if len(chunk) == 1 else previous_threads
+                chunk_configs = [configs[i] for i in chunk]
+                for i, result in zip(chunk, _run_chunk(chunk_configs, n_threads), strict=True):
+                    results[i] = result
+        signum = stop.requested()
+    if signum is not None and outermost:
+        raise stop.Interrupted(signum, BatchResult(results))
     return BatchResult(results)
 
 

@@ -24,9 +24,11 @@ class Result:
     ----------
     config : RunConfig
         The validated config that produced it.
-    status : {"ok", "diverged"}
+    status : {"ok", "diverged", "interrupted", "failed"}
+        ``interrupted``: stopped by SIGINT/SIGTERM; ``failed``: could not run or finish.
     t_stop : float
-        Time the run ended: T, or the time divergence was detected.
+        Time the run ended: T, the time divergence was detected or the run was interrupted
+        (NaN for a run that never started).
     metrics : ndarray, shape (n_joints, N_METRICS)
         Per-joint metrics, columns :data:`aofstsm.metrics.METRIC_NAMES` (SPEC §8).
     t : ndarray, shape (n_records,), or None
@@ -35,6 +37,8 @@ class Result:
         Signals :data:`aofstsm.kernels.layout.SIGNAL_NAMES` per sample and joint.
     wall_time : float
         Seconds of kernel time attributed to this run (its batch's time / batch size).
+    message : str
+        Why a run failed or stopped ("" for ok and diverged runs).
     """
 
     config: RunConfig
@@ -44,6 +48,7 @@ class Result:
     t: np.ndarray | None = None
     timeseries: np.ndarray | None = None
     wall_time: float = float("nan")
+    message: str = ""
 
     @property
     def diverged(self) -> bool:

@@ -71,9 +71,18 @@ S_SIGMA_HAT = 10  # three columns: sigma_hat_0 .. sigma_hat_2
 S_TDE, S_K2_HAT = 13, 14
 N_SIGNALS = len(SIGNAL_NAMES)
 
-#: Run status codes.
-STATUS_OK, STATUS_DIVERGED = 0, 1
-STATUS_NAMES = {STATUS_OK: "ok", STATUS_DIVERGED: "diverged"}
+#: Run status codes. The engine fills ``out_status`` with NOT_RUN (never with OK): a run writes
+#: OK only when it completed every step, so a slot that no run wrote reads as not run.
+STATUS_NOT_RUN, STATUS_OK, STATUS_DIVERGED, STATUS_INTERRUPTED, STATUS_FAILED = -1, 0, 1, 2, 3
+STATUS_NAMES = {
+    STATUS_NOT_RUN: "not_run",
+    STATUS_OK: "ok",
+    STATUS_DIVERGED: "diverged",
+    STATUS_INTERRUPTED: "interrupted",
+    STATUS_FAILED: "failed",
+}
+#: A run polls the stop flag (``stop_flag[0] != 0``) every this many steps (a power of two).
+STOP_POLL_STEPS = 1024
 
 #: Structure tuple, ``structure[:]``: what every run of one kernel call shares.
 STRUCTURE_NAMES = (

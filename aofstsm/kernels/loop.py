@@ -60,6 +60,7 @@ def simulate_run(
     out_status,
     out_t_stop,
     out_timeseries,
+    stop_flag,
 ):
     """Simulate run ``r`` of the batch and write only its own output slots.
 
@@ -70,8 +71,12 @@ def simulate_run(
     coefficients, see ``layout``; C = 2 M for "soe", 0 otherwise); outputs ``out_metrics``
     (B, n, N_METRICS), ``out_status`` (B,), ``out_t_stop`` (B,) (time the run ended),
     ``out_timeseries``
-    (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off.
+    (B, n_records, n, N_SIGNALS) with n_records = 0 when time series are off. ``stop_flag``
+    (1,) int64: set before the run starts, the run leaves its slot NOT_RUN; set while it runs
+    (polled every ``STOP_POLL_STEPS``), it stops as INTERRUPTED at the time reached.
     """
+    if stop_flag[0] != 0:
+        return
     n = initial_state.shape[1]
     plant_kind = structure[L.K_PLANT]
     trajectory_kind = structure[L.K_TRAJECTORY]
@@ -180,6 +185,10 @@ def simulate_run(
     t = 0.0
     for k in range(n_steps):
         t = k * h
+        # A stop request (SIGINT/SIGTERM in the engine's main thread) ends the run here.
+        if k % L.STOP_POLL_STEPS == 0 and stop_flag[0] != 0:
+            status = L.STATUS_INTERRUPTED
+            break
         # 1. Measurement, noise redrawn every noise_hold steps and held in between.
         if noise_sigma > 0.0 and k % noise_hold == 0:
             for i in range(n):
@@ -359,6 +368,7 @@ def run_batch(
     out_status,
     out_t_stop,
     out_timeseries,
+    stop_flag,
 ):
     """Simulate every run of a batch in parallel; see :func:`simulate_run` for the arrays."""
     for r in numba.prange(plant_params.shape[0]):
@@ -379,4 +389,5 @@ def run_batch(
             out_status,
             out_t_stop,
             out_timeseries,
+            stop_flag,
         )
