@@ -87,9 +87,7 @@ def run_job(
     result = simulate(config)
     wall = time.perf_counter() - start
     if root is not None:
-        writer = dataset.DatasetWriter(root, metadata)
-        writer.add(dataset.Record(job, rid, list(overrides), config, result, None, time.time()))
-        writer.close()
+        dataset.write_job(root, job, rid, overrides, config, result, metadata=metadata)
     c = config
     out(
         f"{c.controller.kind} {c.observer.feedback}-feedback beta={c.controller.beta} "
@@ -132,7 +130,10 @@ def _job_context():
     job = int(hc.job.num) if multirun and hc.job.get("num") is not None else 0
     task = OmegaConf.to_container(hc.overrides.task, resolve=False)  # seed=${...} stays text
     overrides = [o for o in task if not o.startswith("resume=")]
-    return multirun, Path(str(root)).absolute(), job, overrides
+    root = Path(str(root))
+    if not root.is_absolute():  # hydra.job.chdir=true: relative to where the command ran
+        root = Path(str(hc.runtime.cwd)) / root
+    return multirun, root, job, overrides
 
 
 @hydra.main(version_base=None, config_path=CONF_DIR, config_name="config")
@@ -150,11 +151,7 @@ def _hydra_main(cfg: DictConfig):
             print(f"aofstsm: invalid config: {err}", file=sys.stderr)
             sys.exit(2)
         # One job of a sweep (basic launcher): record it as invalid and fail only this job.
-        writer = dataset.DatasetWriter(root)
-        writer.add(
-            dataset.Record(job, dataset.invalid_run_id(overrides), overrides, error=str(err))
-        )
-        writer.close()
+        dataset.write_job(root, job, dataset.invalid_run_id(overrides), overrides, error=str(err))
         raise
     if app["study"] is not None and not multirun:
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
@@ -172,7 +169,9 @@ def _hydra_main(cfg: DictConfig):
     result = run_job(
         config, root=root, job=job, overrides=overrides, resume=app["resume"], metadata=metadata
     )
-    print(f"results: {root} (summary/, timeseries/)")
+    print(
+        f"results: {root} ({'summary/, timeseries/' if config.output.timeseries else 'summary/'})"
+    )
     if result is None:
         return None
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}

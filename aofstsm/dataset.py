@@ -29,22 +29,27 @@ once its summary row is, so ``resume`` never trusts a half-written pair.
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import functools
 import hashlib
 import json
 import math
 import os
 import shlex
+import socket
 import sys
 import time
 import typing
 import uuid
 from collections.abc import Iterable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.parquet as pq
 
 from aofstsm import config as cfg
@@ -120,26 +125,99 @@ _SCALAR = {
 }
 
 
-def _flat_sequence(name, value, out):
-    if isinstance(value, (list, tuple)):
-        for i, v in enumerate(value):
-            _flat_sequence(f"{name}[{i}]", v, out)
-    else:
-        out[name] = (pa.float64(), _float(value))
-
-
 @functools.cache
 def _hints(cls) -> dict:
     return typing.get_type_hints(cls, vars(cfg))
 
 
-def param_columns(config) -> dict[str, tuple[pa.DataType, object]]:
-    """``{column: (arrow type, value)}`` for every field of a (possibly invalid) RunConfig."""
+#: Per-joint columns exist for joints 1 … MAX_JOINTS in every part, whatever the plant's joint
+#: count (null beyond it), so that every part of every dataset has one schema. A plant with more
+#: joints keeps joints above MAX_JOINTS in ``config`` (JSON), in the overall metrics and in the
+#: time series.
+MAX_JOINTS = 8
+#: Fixed-width list fields that are not per joint: ``name[i]`` for i < width.
+_FIXED_WIDTH = {
+    "plant.gravity_vector": 3,
+    "observer.lambdas": 3,
+    # ς̂(0) as 3 numbers shared by every joint (null when the joints' rows differ).
+    "controller.sigma_hat0": 3,
+}
+#: Fields that are columns only through ``config`` (JSON) and ``n_joints``: the links of a
+#: serial arm (a table of their own, not a value).
+_NOT_COLUMNS = {"plant.links"}
+#: Per-joint fields that may also hold lists of terms per joint (``sines``): a joint's column is
+#: its value when that joint has one term, null when it has several.
+_TERMS = {"trajectory.amplitude", "trajectory.frequency", "trajectory.phase"}
+
+
+def _number_or_none(v):
+    if isinstance(v, (list, tuple)) and len(v) == 1:
+        v = v[0]
+    return _float(v)
+
+
+def _per_joint_cells(name, value, n, out):
+    """``name`` (the value all joints share, else null) and ``name[0]`` … ``name[MAX−1]``."""
+    if isinstance(value, (list, tuple)):
+        values = [_number_or_none(v) for v in value]
+        shared = values[0] if values and all(v == values[0] for v in values) else None
+    else:
+        shared = _float(value)
+        values = [shared] * (n if n is not None else 1)
+    out[name] = shared
+    for i in range(MAX_JOINTS):
+        out[f"{name}[{i}]"] = values[i] if i < len(values) else None
+
+
+def _fixed_cells(name, value, width, out):
+    if (
+        isinstance(value, (list, tuple))
+        and value
+        and all(isinstance(r, (list, tuple)) for r in value)
+    ):  # one row per joint: the shared row, if the joints agree
+        rows = [tuple(r) for r in value]
+        value = rows[0] if all(r == rows[0] for r in rows) else ()
+    value = list(value) if isinstance(value, (list, tuple)) else []
+    for i in range(width):
+        out[f"{name}[{i}]"] = _float(value[i]) if i < len(value) else None
+
+
+def _config_layout() -> list[tuple[str, pa.DataType]]:
+    """Every config column, in order, with its type: from the dataclass annotations alone."""
+    layout: list[tuple[str, pa.DataType]] = []
+
+    def walk(cls, prefix):
+        hints = _hints(cls)
+        for f in fields(cls):
+            name = prefix + f.name
+            hint = hints[f.name]
+            if is_dataclass(hint):
+                walk(hint, name + ".")
+            elif name in _NOT_COLUMNS:
+                continue
+            elif hint in _SCALAR:
+                layout.append((name, _SCALAR[hint][0]))
+            elif name in _FIXED_WIDTH:
+                layout.extend((f"{name}[{i}]", pa.float64()) for i in range(_FIXED_WIDTH[name]))
+            elif hint == cfg.PerJoint or name in _TERMS:
+                layout.append((name, pa.float64()))
+                layout.extend((f"{name}[{i}]", pa.float64()) for i in range(MAX_JOINTS))
+            else:  # float | None and the like
+                layout.append((name, pa.float64()))
+
+    walk(cfg.RunConfig, "")
+    layout.append(("n_joints", pa.int64()))
+    return layout
+
+
+def param_columns(config) -> dict[str, object]:
+    """``{column: value}`` of every config column (:func:`summary_schema`) of a (possibly
+    invalid) RunConfig; a value of the wrong type becomes null."""
     try:
         n = config.n_joints
     except Exception:  # an invalid plant kind: per-joint fields are kept as given
         n = None
-    out: dict[str, tuple[pa.DataType, object]] = {}
+    out: dict[str, object] = {}
 
     def walk(obj, prefix):
         hints = _hints(type(obj))
@@ -149,24 +227,57 @@ def param_columns(config) -> dict[str, tuple[pa.DataType, object]]:
             hint = hints[f.name]
             if is_dataclass(value):
                 walk(value, name + ".")
+            elif name in _NOT_COLUMNS:
+                continue
             elif hint in _SCALAR:
-                typ, conv = _SCALAR[hint]
-                out[name] = (typ, conv(value))
-            elif hint == cfg.PerJoint:
-                if isinstance(value, (list, tuple)):
-                    values = list(value)
-                    uniform = values[0] if values and all(v == values[0] for v in values) else None
-                else:
-                    values = [value] * (n or 1)
-                    uniform = value
-                out[name] = (pa.float64(), _float(uniform))
-                for i, v in enumerate(values):
-                    out[f"{name}[{i}]"] = (pa.float64(), _float(v))
+                out[name] = _SCALAR[hint][1](value)
+            elif name in _FIXED_WIDTH:
+                _fixed_cells(name, value, _FIXED_WIDTH[name], out)
+            elif hint == cfg.PerJoint or name in _TERMS:
+                _per_joint_cells(name, value, n, out)
             else:
-                _flat_sequence(name, value, out)
+                out[name] = _float(value)
 
     walk(config, "")
+    out["n_joints"] = n
     return out
+
+
+_HEAD = [
+    ("run_id", pa.string()),
+    ("job", pa.int64()),
+    ("status", pa.string()),
+    ("message", pa.string()),
+]
+
+
+def _tail() -> list[tuple[str, pa.DataType]]:
+    cols = [("t_stop", pa.float64())]
+    cols += [(m, pa.float64()) for m in met.METRIC_NAMES]
+    cols += [(f"{m}_j{i + 1}", pa.float64()) for i in range(MAX_JOINTS) for m in met.METRIC_NAMES]
+    cols += [
+        ("wall_time", pa.float64()),
+        ("finished_at", pa.timestamp("ms", tz="UTC")),
+        ("launch", pa.int64()),
+        ("hydra_job", pa.int64()),
+        ("overrides", pa.string()),
+        ("config", pa.string()),
+    ]
+    return cols
+
+
+@functools.cache
+def summary_schema() -> pa.Schema:
+    """The one schema of every summary part: bookkeeping, every config column, every metric
+    overall and for joints 1 … MAX_JOINTS, typed the same whatever the rows hold."""
+    return pa.schema([pa.field(n, t) for n, t in _HEAD + _config_layout() + _tail()])
+
+
+#: The one schema of every time-series part.
+TIMESERIES_SCHEMA = pa.schema(
+    [("run_id", pa.string()), ("t", pa.float64()), ("joint", pa.int16())]
+    + [(name, pa.float64()) for name in SIGNAL_NAMES]
+)
 
 
 # --------------------------------------------------------------------------------------------
@@ -185,6 +296,10 @@ class Record:
     result: Result | None = None
     error: str | None = None
     finished_at: float = 0.0
+    #: Which launch into the directory wrote it (its line in ``launches.jsonl``), and the job's
+    #: number within that launch (Hydra's ``job.num``); ``job`` is unique in the directory.
+    launch: int | None = None
+    hydra_job: int | None = None
 
     @property
     def status(self) -> str:
@@ -194,52 +309,49 @@ class Record:
     def message(self) -> str:
         if self.result is None:
             return self.error or ""
+        if self.result.message:
+            return self.result.message
         if self.result.diverged:
             return f"diverged at t = {self.result.t_stop:g} s"
         return ""
 
-    def row(self) -> dict[str, tuple[pa.DataType, object]]:
-        """Typed cells of this record's summary row."""
-        row = {
-            "run_id": (pa.string(), self.run_id),
-            "job": (pa.int64(), int(self.job)),
-            "status": (pa.string(), self.status),
-            "message": (pa.string(), self.message),
+    def row(self) -> dict[str, object]:
+        """This record's summary cells by column name (absent columns are null)."""
+        row: dict[str, object] = {
+            "run_id": self.run_id,
+            "job": int(self.job),
+            "status": self.status,
+            "message": self.message,
         }
         if self.config is not None:
             row.update(param_columns(self.config))
         r = self.result
-        row["t_stop"] = (pa.float64(), None if r is None else float(r.t_stop))
         if r is not None:
+            row["t_stop"] = None if not math.isfinite(r.t_stop) else float(r.t_stop)
             for m, value in zip(met.METRIC_NAMES, met.overall(r.metrics), strict=True):
-                row[m] = (pa.float64(), float(value))
-            for i in range(r.metrics.shape[0]):
+                row[m] = float(value)
+            for i in range(min(r.metrics.shape[0], MAX_JOINTS)):
                 for m, name in enumerate(met.METRIC_NAMES):
-                    row[f"{name}_j{i + 1}"] = (pa.float64(), float(r.metrics[i, m]))
-        else:
-            for m in met.METRIC_NAMES:
-                row[m] = (pa.float64(), None)
-        wall = None if r is None or not math.isfinite(r.wall_time) else float(r.wall_time)
-        row["wall_time"] = (pa.float64(), wall)
-        row["finished_at"] = (pa.timestamp("ms", tz="UTC"), int(self.finished_at * 1000))
-        row["overrides"] = (pa.string(), " ".join(self.overrides))
-        config_json = None
+                    row[f"{name}_j{i + 1}"] = float(r.metrics[i, m])
+            row["wall_time"] = float(r.wall_time) if math.isfinite(r.wall_time) else None
+        row["finished_at"] = int(self.finished_at * 1000)
+        row["launch"] = self.launch
+        row["hydra_job"] = self.hydra_job
+        row["overrides"] = " ".join(self.overrides)
         if self.config is not None:
-            config_json = json.dumps(cfg.to_dict(self.config), default=str)
-        row["config"] = (pa.string(), config_json)
+            row["config"] = json.dumps(cfg.to_dict(self.config), default=str)
         return row
 
 
 def summary_table(records: Sequence[Record], metadata: dict[str, str] | None = None) -> pa.Table:
-    """One row per record; columns typed from the configs' dataclass annotations."""
-    rows = [r.row() for r in records]
-    types: dict[str, pa.DataType] = {}
-    for row in rows:
-        for name, (typ, _) in row.items():
-            types.setdefault(name, typ)
-    schema = pa.schema([pa.field(n, t) for n, t in types.items()], metadata=metadata)
-    columns = {n: [row[n][1] if n in row else None for row in rows] for n in types}
-    return pa.Table.from_pydict(columns, schema=schema)
+    """One row per record, in the one summary schema (:func:`summary_schema`)."""
+    schema = summary_schema().with_metadata(metadata)
+    tables = []
+    for start in range(0, max(1, len(records)), 1000):  # rows as dicts, 1,000 at a time
+        rows = [r.row() for r in records[start : start + 1000]]
+        columns = {f.name: [row.get(f.name) for row in rows] for f in schema}
+        tables.append(pa.Table.from_pydict(columns, schema=schema))
+    return pa.concat_tables(tables)
 
 
 def timeseries_table(
@@ -265,8 +377,7 @@ def timeseries_table(
     }
     for s, name in enumerate(SIGNAL_NAMES):
         data[name] = np.concatenate(signals[s])
-    table = pa.table(data)
-    return table.replace_schema_metadata(metadata)
+    return pa.table(data, schema=TIMESERIES_SCHEMA.with_metadata(metadata))
 
 
 # --------------------------------------------------------------------------------------------
@@ -301,25 +412,60 @@ def provenance(extra: dict[str, str] | None = None) -> dict[str, str]:
 # --------------------------------------------------------------------------------------------
 
 
-def write_part(table: pa.Table, directory: Path, name: str, **options) -> Path:
-    """Write ``table`` as ``directory/name`` through a hidden temporary file and a rename."""
-    directory.mkdir(parents=True, exist_ok=True)
-    final = directory / name
-    tmp = directory / f".{name}.{os.getpid()}.tmp"
+class DatasetWriteError(OSError):
+    """A part could not be written (disk full, read-only directory, file-size limit): the
+    message is one line naming the path and the cause; parts written before it are kept."""
+
+
+_HOST = socket.gethostname().replace(".", "_")
+
+
+def _fsync_dir(directory: Path) -> None:
+    # The rename is durable only once the directory entry is on disk.
+    fd = os.open(directory, os.O_RDONLY)
     try:
-        pq.write_table(table, tmp, compression="zstd", **options)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, final)
+        os.fsync(fd)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        os.close(fd)
+
+
+def write_part(table: pa.Table, directory: Path, name: str, **options) -> Path:
+    """Write ``table`` as ``directory/name`` through a hidden temporary file and a rename.
+
+    The temporary is named after its writer (``.NAME.HOST.PID.tmp``) so that :func:`clean`
+    removes only the temporaries of dead writers; the file and then the directory are fsynced.
+    Raises :class:`DatasetWriteError` (one line: path and cause) on any OS error.
+    """
+    final = directory / name
+    tmp = directory / f".{name}.{_HOST}.{os.getpid()}.tmp"
+    try:
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            pq.write_table(table, tmp, compression="zstd", **options)
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, final)
+            _fsync_dir(directory)
+        finally:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+    except OSError as err:
+        cause = err.strerror or str(err)
+        if err.errno is not None:
+            cause = f"{cause} ({errno.errorcode.get(err.errno, err.errno)})"
+        raise DatasetWriteError(err.errno, f"cannot write {final}: {cause}") from err
     return final
 
 
 def part_files(root, kind: str = SUMMARY) -> list[Path]:
     """The finished part files of ``kind`` under ``root`` (hidden temporaries excluded)."""
     return sorted(Path(root, kind).glob("part-*.parquet"))
+
+
+#: Statuses of a run that ``resume`` does not run again.
+FINISHED = ("ok", "diverged")
 
 
 def written_run_ids(root) -> set[str]:
@@ -330,27 +476,237 @@ def written_run_ids(root) -> set[str]:
         for rid, status in zip(
             table.column("run_id").to_pylist(), table.column("status").to_pylist(), strict=True
         ):
-            if status != STATUS_INVALID:
+            if status in FINISHED:
                 done.add(rid)
     return done
 
 
-def clean(root) -> list[Path]:
-    """Remove temporaries of killed writers and time-series parts without a summary part.
+def _writer_alive(tmp: Path) -> bool:
+    """Whether the process that writes the temporary ``tmp`` may still be running."""
+    parts = tmp.name.rsplit(".", 3)  # .NAME . HOST . PID . tmp
+    try:
+        pid = int(parts[-2])
+    except (ValueError, IndexError):
+        return False
+    host = parts[-3] if len(parts) >= 4 else _HOST
+    if host != _HOST:
+        return True  # another machine's writer: its lock is what protects it
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
-    Call only while no other process writes into ``root`` (the batch launcher does, on resume).
+
+def clean(root) -> list[Path]:
+    """Remove temporaries of dead writers and time-series parts without a summary part.
+
+    Runs under the directory's writer lock (:func:`writer_lock`), so no live writer of this
+    package is between a write and its rename; a temporary whose writer process still runs is
+    kept all the same.
     """
     removed = []
-    summaries = {p.name for p in part_files(root, SUMMARY)}
-    for kind in (SUMMARY, TIMESERIES):
-        for tmp in Path(root, kind).glob(".part-*.tmp"):
-            tmp.unlink()
-            removed.append(tmp)
-    for path in part_files(root, TIMESERIES):
-        if path.name not in summaries:
-            path.unlink()
-            removed.append(path)
+    root = Path(root)
+    with writer_lock(root):
+        summaries = {p.name for p in part_files(root, SUMMARY)}
+        for kind in (SUMMARY, TIMESERIES):
+            for tmp in sorted(Path(root, kind).glob(".part-*.tmp")):
+                if not _writer_alive(tmp):
+                    tmp.unlink()
+                    removed.append(tmp)
+        for path in part_files(root, TIMESERIES):
+            if path.name not in summaries:
+                path.unlink()
+                removed.append(path)
     return removed
+
+
+# --------------------------------------------------------------------------------------------
+# The writer lock and the launch record of a directory
+# --------------------------------------------------------------------------------------------
+
+LOCK_NAME = ".aofstsm.lock"
+LAUNCHES = "launches.jsonl"
+
+
+class DirectoryLocked(RuntimeError):
+    """Another process writes into the results directory."""
+
+
+_locks: dict[str, list] = {}  # resolved root -> [fd, depth]
+
+
+@contextmanager
+def writer_lock(root):
+    """Exclusive writer lock on a results directory (``flock`` on ``ROOT/.aofstsm.lock``).
+
+    Re-entrant within a process. A second writing process gets :class:`DirectoryLocked`
+    naming the holder at once; the kernel releases the lock of a killed process.
+    """
+    root = Path(root)
+    key = str(root.resolve())
+    held = _locks.get(key)
+    if held is not None:
+        held[1] += 1
+        try:
+            yield
+        finally:
+            held[1] -= 1
+        return
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(root / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        raise DatasetWriteError(
+            err.errno, f"cannot write {root / LOCK_NAME}: {err.strerror or err}"
+        ) from err
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 4096, 0).decode(errors="replace").strip() or "another process"
+        os.close(fd)
+        raise DirectoryLocked(
+            f"{root} is being written by another aofstsm process ({holder}); wait for it to "
+            "finish, or give this sweep another hydra.sweep.dir"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode(), 0)
+    _locks[key] = [fd, 1]
+    try:
+        yield
+    finally:
+        del _locks[key]
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+def record_launch(root, entry: dict) -> int:
+    """Append one launch to ``ROOT/launches.jsonl`` (never rewritten); returns its number."""
+    path = Path(root, LAUNCHES)
+    with writer_lock(root):
+        number = 0
+        if path.exists():
+            number = sum(1 for line in path.read_text().splitlines() if line.strip())
+        line = json.dumps({"launch": number, **entry}, default=str) + "\n"
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            try:
+                os.write(fd, line.encode())
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        except OSError as err:
+            raise DatasetWriteError(err.errno, f"cannot write {path}: {err.strerror}") from err
+    return number
+
+
+def launches(root) -> list[dict]:
+    """Every launch recorded in a results directory, oldest first."""
+    path = Path(root, LAUNCHES)
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+class JobIndex:
+    """Job numbers that never collide across launches into one directory.
+
+    Identity is the run id: a job whose run (or refused overrides) already has rows keeps
+    their job number (the k-th job of a launch with one run id gets the k-th number that id
+    has); any other job keeps Hydra's number in a fresh directory and otherwise gets the next
+    number above every number in the directory. Memory: the rows already there, not the grid.
+    """
+
+    def __init__(self, root):
+        self.root = Path(root)
+        self.prior: dict[str, list[tuple[int, str, str]]] = {}  # run id -> (job, status, part)
+        top = -1
+        for path in part_files(self.root, SUMMARY):
+            table = pq.read_table(path, columns=["run_id", "job", "status"])
+            for rid, job, status in zip(
+                table.column("run_id").to_pylist(),
+                table.column("job").to_pylist(),
+                table.column("status").to_pylist(),
+                strict=True,
+            ):
+                self.prior.setdefault(rid, []).append((int(job), status, path.name))
+                top = max(top, int(job))
+        for rows in self.prior.values():
+            rows.sort()
+        self.fresh = not self.prior
+        self.next = top + 1
+        self._taken: dict[str, int] = {}
+        #: (part name, run id, job) of prior rows that a row of this launch replaces.
+        self.replaced: set[tuple[str, str, int]] = set()
+
+    def finished(self, rid: str) -> bool:
+        return any(status in FINISHED for _, status, _ in self.prior.get(rid, ()))
+
+    def has_row(self, rid: str) -> bool:
+        return rid in self.prior
+
+    def number(self, rid: str, hydra_num: int) -> int:
+        rows = self.prior.get(rid)
+        if rows:
+            k = self._taken.get(rid, 0)
+            if k < len(rows):
+                self._taken[rid] = k + 1
+                return rows[k][0]
+        if self.fresh:
+            return hydra_num
+        self.next += 1
+        return self.next - 1
+
+    def replace(self, rid: str, job: int) -> None:
+        """A new row of (rid, job) supersedes the prior ones (rewritten by :func:`compact`)."""
+        for j, _, part in self.prior.get(rid, ()):
+            if j == job:
+                self.replaced.add((part, rid, j))
+
+
+def compact(root, replaced: set[tuple[str, str, int]], metadata=None) -> None:
+    """Rewrite the parts holding replaced rows without them, so that the directory has one row
+    per job (a resumed ``interrupted``/``failed`` job, a re-run); time series go with them.
+
+    Crash-safe: the new pair is written before the old pair is removed, and readers keep the
+    latest row of a job meanwhile.
+    """
+    by_part: dict[str, set[tuple[str, int]]] = {}
+    for part, rid, job in replaced:
+        by_part.setdefault(part, set()).add((rid, job))
+    root = Path(root)
+    with writer_lock(root):
+        for part, drop in sorted(by_part.items()):
+            old = root / SUMMARY / part
+            if not old.exists():
+                continue
+            table = pq.read_table(old)
+            keep = [
+                (rid, int(job)) not in drop
+                for rid, job in zip(
+                    table.column("run_id").to_pylist(), table.column("job").to_pylist(), strict=True
+                )
+            ]
+            kept = table.filter(pa.array(keep, type=pa.bool_()))
+            old_ts = root / TIMESERIES / part
+            if kept.num_rows:
+                first = min(kept.column("job").to_pylist())
+                name = f"part-{first:06d}-{uuid.uuid4().hex[:8]}.parquet"
+                if old_ts.exists():
+                    ts = pq.read_table(old_ts)
+                    ids = pa.array(sorted(set(kept.column("run_id").to_pylist())), pa.string())
+                    ts = ts.filter(pa.compute.is_in(ts.column("run_id"), value_set=ids))
+                    if ts.num_rows:
+                        write_part(ts, root / TIMESERIES, name, row_group_size=TIMESERIES_ROW_GROUP)
+                write_part(kept, root / SUMMARY, name)
+            old.unlink()
+            if old_ts.exists():
+                old_ts.unlink()
+            _fsync_dir(root / SUMMARY)
 
 
 class DatasetWriter:
@@ -365,7 +721,7 @@ class DatasetWriter:
         root,
         metadata: dict[str, str] | None = None,
         *,
-        flush_rows: int = 100_000,
+        flush_rows: int = 10_000,
         flush_bytes: int = 512 << 20,
         flush_seconds: float = 60.0,
     ):
@@ -395,6 +751,10 @@ class DatasetWriter:
         if not self._records:
             return
         records, self._records, self._bytes = self._records, [], 0
+        with writer_lock(self.root):
+            self._write(records)
+
+    def _write(self, records: list[Record]) -> None:
         name = f"part-{min(r.job for r in records):06d}-{uuid.uuid4().hex[:8]}.parquet"
         seen: set[str] = set()
         series = []
@@ -413,3 +773,53 @@ class DatasetWriter:
 
     def close(self) -> None:
         self.flush()
+
+
+_process_launch: dict[str, int] = {}  # resolved root -> this process's launch number
+
+
+def write_job(
+    root,
+    hydra_num: int,
+    rid: str,
+    overrides: Sequence[str],
+    config=None,
+    result=None,
+    error: str | None = None,
+    metadata: dict | None = None,
+    launch: dict | None = None,
+) -> int | None:
+    """Write one job's row as a one-job launch does (the task function under Hydra's basic
+    launcher): under the writer lock, with a job number that never collides
+    (:class:`JobIndex`) and the process's launch recorded once. A refused job that already has
+    its row is not written again. Returns the job number (None when nothing was written)."""
+    root = Path(root)
+    key = str(root.resolve())
+    with writer_lock(root):
+        index = JobIndex(root)
+        if key not in _process_launch:
+            entry = {"started_at": time.time(), "command": provenance()["aofstsm.command"]}
+            entry["launcher"] = "task function"
+            _process_launch[key] = record_launch(root, {**entry, **(launch or {})})
+        num = index.number(rid, hydra_num)
+        if result is None and index.has_row(rid):
+            return None
+        index.replace(rid, num)
+        writer = DatasetWriter(root, metadata)
+        writer.add(
+            Record(
+                num,
+                rid,
+                list(overrides),
+                config,
+                result,
+                error,
+                time.time(),
+                _process_launch[key],
+                hydra_num,
+            )
+        )
+        writer.close()
+        if index.replaced:
+            compact(root, index.replaced)
+    return num

@@ -28,7 +28,7 @@ def summary_row(result: Result, run_id: int) -> dict:
     (:func:`aofstsm.dataset.param_columns`: per-joint ``controller.N[0]`` ..., plus
     ``controller.N`` when all joints share a value), then status and metrics."""
     row = {"run_id": run_id}
-    row.update({name: value for name, (_, value) in dataset.param_columns(result.config).items()})
+    row.update(dataset.param_columns(result.config))
     row.update(result.summary())
     row["wall_time"] = result.wall_time
     return row

@@ -47,21 +47,79 @@ class SweepReport:
     total: int = 0
     ok: int = 0
     diverged: int = 0
+    failed: int = 0
+    interrupted: int = 0
     invalid: int = 0
     skipped: int = 0
     wall: float = 0.0
     kernel_calls: int = 0
+    #: What the sweep wrote: ``summary`` and/or ``timeseries``.
+    wrote: set = field(default_factory=set)
+    #: The signal that stopped the sweep (SIGINT/SIGTERM), or None.
+    signum: int | None = None
     #: Per job number: ``{"run_id", "status", "message", <overall metrics>}``.
     rows: dict[int, dict] = field(default_factory=dict)
+
+    def add(self, other: SweepReport) -> None:
+        """Totals of another batch of the same sweep."""
+        for name in (
+            "total", "ok", "diverged", "failed", "interrupted", "invalid", "skipped", "wall",
+            "kernel_calls",
+        ):  # fmt: skip
+            setattr(self, name, getattr(self, name) + getattr(other, name))
+        self.wrote |= other.wrote
+        self.signum = self.signum or other.signum
+
+    def count(self, status: str) -> None:
+        setattr(self, status, getattr(self, status) + 1)
+
+    def where(self) -> str:
+        kinds = [k for k in (dataset.SUMMARY, dataset.TIMESERIES) if k in self.wrote]
+        return f"{self.root} ({', '.join(k + '/' for k in kinds)})" if kinds else str(self.root)
 
     def line(self) -> str:
         rate = (self.ok + self.diverged) / self.wall if self.wall > 0 else 0.0
         skipped = f", {self.skipped} already written (resume)" if self.skipped else ""
+        interrupted = f", {self.interrupted} interrupted" if self.interrupted else ""
         return (
             f"aofstsm: {self.total} runs: {self.ok} ok, {self.diverged} diverged, "
-            f"{self.invalid} invalid{skipped} in {self.wall:.1f} s ({rate:.1f} runs/s, "
-            f"{self.kernel_calls} kernel calls); results: {self.root} (summary/, timeseries/)"
+            f"{self.failed} failed{interrupted}, {self.invalid} invalid{skipped} in "
+            f"{self.wall:.1f} s ({rate:.1f} runs/s, {self.kernel_calls} kernel calls); "
+            f"results: {self.where()}"
         )
+
+
+class SweepState:
+    """What one launch into a results directory keeps across its batches: the writer lock,
+    the job numbers (:class:`aofstsm.dataset.JobIndex`) and its line in ``launches.jsonl``.
+
+    :meth:`close` rewrites the parts whose rows this launch replaced (one row per job) and
+    releases the lock.
+    """
+
+    def __init__(self, root, launch: dict | None = None):
+        self.root = Path(root)
+        self._lock = dataset.writer_lock(self.root)
+        self._lock.__enter__()  # raises DirectoryLocked for a second writer
+        try:
+            dataset.clean(self.root)
+            self.index = dataset.JobIndex(self.root)
+            self.launch = dataset.record_launch(self.root, launch or {})
+        except BaseException:
+            self._lock.__exit__(None, None, None)
+            raise
+        self.closed = False
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            if self.index.replaced:
+                dataset.compact(self.root, self.index.replaced)
+                self.index.replaced.clear()
+        finally:
+            self._lock.__exit__(None, None, None)
 
 
 def _bytes_per_run(c: RunConfig) -> int:
@@ -101,6 +159,7 @@ def run_sweep(
     progress: str = "auto",
     metadata: dict[str, str] | None = None,
     writer_options: dict | None = None,
+    state: SweepState | None = None,
 ) -> SweepReport:
     """Simulate every valid job, write every job's summary row, and report.
 
@@ -118,80 +177,118 @@ def run_sweep(
     progress : {"auto", "bar", "off"}
     metadata : dict, optional
         Extra Parquet schema metadata (the launch's resolved config, ...).
+    state : SweepState, optional
+        The launch's lock and job numbers when a sweep comes in several batches (the batch
+        launcher); default: a state of its own, closed on return.
+
+    A run that fails (``failed``) or is stopped (``interrupted``) gets its row like any other;
+    SIGINT/SIGTERM stop the running kernel call, the rest of the batch is written as
+    ``interrupted`` and ``report.signum`` says which signal came. An OS error while writing
+    raises :class:`aofstsm.dataset.DatasetWriteError` (what was written before is kept).
     """
+    from aofstsm import stop
     from aofstsm.executors import LocalExecutor
 
     start = time.perf_counter()
     root = Path(root)
     report = SweepReport(root=root, total=len(jobs))
+    own_state = state is None
+    state = state or SweepState(root, {"jobs": len(jobs), "started_at": time.time()})
+    index = state.index
     executor = executor or LocalExecutor()
-    if any(j.resume for j in jobs):
-        dataset.clean(root)
-        done = dataset.written_run_ids(root)
-    else:
-        done = set()
     writer = dataset.DatasetWriter(root, metadata, **(writer_options or {}))
 
-    # Refused jobs are written first; valid ones are grouped and deduplicated by run id.
-    by_run: dict[str, list[Job]] = {}
-    for job in jobs:
-        if job.config is None:
-            rid = dataset.invalid_run_id(job.overrides)
-            writer.add(
-                dataset.Record(
-                    job.num, rid, job.overrides, job.unvalidated, None, job.error, time.time()
-                )
+    def record(job, num, rid, config, result, error, now):
+        if index.has_row(rid):
+            index.replace(rid, num)
+        writer.add(
+            dataset.Record(
+                num, rid, job.overrides, config, result, error, now, state.launch, job.num
             )
-            report.invalid += 1
-            report.rows[job.num] = {"run_id": rid, "status": "invalid", "message": job.error}
-            continue
-        rid = dataset.run_id(job.config)
-        if job.resume and rid in done:
-            report.skipped += 1
-            report.rows[job.num] = {"run_id": rid, "status": "skipped", "message": "resume"}
-            continue
-        by_run.setdefault(rid, []).append(job)
-
-    groups: dict[tuple, list[str]] = {}
-    for rid, same in by_run.items():
-        groups.setdefault(structure_key(same[0].config), []).append(rid)
-    chunks: list[list[str]] = []
-    for rids in groups.values():
-        first = by_run[rids[0]][0].config
-        size = chunk_size_for(
-            len(rids),
-            first,
-            executor.slots,
-            executor.threads_per_slot,
-            chunk_size,
-            max_chunk_bytes,
         )
-        chunks.extend(rids[i : i + size] for i in range(0, len(rids), size))
 
-    bar = Progress(sum(len(by_run[r]) for c in chunks for r in c), progress)
     try:
-        configs = ([by_run[rid][0].config for rid in chunk] for chunk in chunks)
-        for index, results in executor.run(configs):
-            report.kernel_calls += 1
-            now = time.time()
-            n_jobs = 0
-            for rid, result in zip(chunks[index], results, strict=True):
-                for job in by_run[rid]:
-                    writer.add(
-                        dataset.Record(job.num, rid, job.overrides, job.config, result, None, now)
+        # Refused jobs are written first; valid ones are grouped and deduplicated by run id.
+        by_run: dict[str, list[tuple[Job, int]]] = {}
+        for job in jobs:
+            if job.config is None:
+                rid = dataset.invalid_run_id(job.overrides)
+                num = index.number(rid, job.num)
+                report.invalid += 1
+                report.rows[job.num] = {"run_id": rid, "status": "invalid", "message": job.error}
+                if not index.has_row(rid):  # one row per job: a resume does not repeat it
+                    record(job, num, rid, job.unvalidated, None, job.error, time.time())
+                    report.wrote.add(dataset.SUMMARY)
+                continue
+            rid = dataset.run_id(job.config)
+            num = index.number(rid, job.num)
+            if job.resume and index.finished(rid):
+                report.skipped += 1
+                report.rows[job.num] = {"run_id": rid, "status": "skipped", "message": "resume"}
+                continue
+            by_run.setdefault(rid, []).append((job, num))
+
+        groups: dict[tuple, list[str]] = {}
+        for rid, same in by_run.items():
+            groups.setdefault(structure_key(same[0][0].config), []).append(rid)
+        chunks: list[list[str]] = []
+        for rids in groups.values():
+            first = by_run[rids[0]][0][0].config
+            size = chunk_size_for(
+                len(rids),
+                first,
+                executor.slots,
+                executor.threads_per_slot,
+                chunk_size,
+                max_chunk_bytes,
+            )
+            chunks.extend(rids[i : i + size] for i in range(0, len(rids), size))
+
+        def write(rid, result, now):
+            for job, num in by_run.pop(rid):
+                record(job, num, rid, job.config, result, None, now)
+                report.count(result.status)
+                report.wrote.add(dataset.SUMMARY)
+                if result.timeseries is not None:
+                    report.wrote.add(dataset.TIMESERIES)
+                row = {"run_id": rid, "status": result.status, "t_stop": result.t_stop}
+                row["message"] = result.message
+                row.update(result.overall)
+                report.rows[job.num] = row
+
+        bar = Progress(sum(len(by_run[r]) for c in chunks for r in c), progress)
+        try:
+            with stop.signals():
+                configs = ([by_run[rid][0][0].config for rid in chunk] for chunk in chunks)
+                for i, results in executor.run(configs):
+                    report.kernel_calls += 1
+                    now = time.time()
+                    n_jobs = sum(len(by_run[rid]) for rid in chunks[i])
+                    for rid, result in zip(chunks[i], results, strict=True):
+                        write(rid, result, now)
+                    bar.update(n_jobs)
+                    if stop.requested() is not None:
+                        break
+                report.signum = stop.requested()
+            if report.signum is not None:  # runs that never started: rows all the same
+                from aofstsm.engine import _unfinished
+
+                now = time.time()
+                for rid in list(by_run):
+                    config = by_run[rid][0][0].config
+                    write(
+                        rid,
+                        _unfinished(config, "interrupted", "interrupted before it started"),
+                        now,
                     )
-                    if result.diverged:
-                        report.diverged += 1
-                    else:
-                        report.ok += 1
-                    row = {"run_id": rid, "status": result.status, "t_stop": result.t_stop}
-                    row.update(result.overall)
-                    report.rows[job.num] = row
-                    n_jobs += 1
-            bar.update(n_jobs)
+        finally:
+            bar.close()
+            try:
+                executor.close()
+            finally:
+                writer.close()
     finally:
-        bar.close()
-        writer.close()
-        executor.close()
+        if own_state:
+            state.close()
     report.wall = time.perf_counter() - start
     return report

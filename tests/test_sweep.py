@@ -86,7 +86,7 @@ def test_grid_writes_six_rows_matching_simulate(grid):
             np.testing.assert_allclose(
                 row[f"{name}_j2"], result.metric(name, joint=1), rtol=1e-12, atol=0
             )
-    assert "6 runs: 6 ok, 0 diverged, 0 invalid" in proc.stdout
+    assert "6 runs: 6 ok, 0 diverged, 0 failed, 0 invalid" in proc.stdout
     assert f"results: {sweep_dir}" in proc.stdout
 
 
@@ -162,7 +162,7 @@ def test_invalid_jobs_are_reported_and_do_not_stop_the_others(tmp_path):
     assert df.loc[2, "status"] == "invalid" and "controller.beta" in df.loc[2, "message"]
     assert df.loc[2, "controller.beta"] == 1.5  # the refused value is in its column
     assert df.loc[3, "status"] == "invalid"
-    assert "1 ok, 0 diverged, 3 invalid" in proc.stdout
+    assert "1 ok, 0 diverged, 0 failed, 3 invalid" in proc.stdout
 
 
 def test_resume_skips_finished_runs(tmp_path):
@@ -170,7 +170,7 @@ def test_resume_skips_finished_runs(tmp_path):
     multirun(tmp_path, "controller.beta=0.1,0.5", *args)
     first = dataset.part_files(tmp_path)
     proc = multirun(tmp_path, "controller.beta=0.1,0.5,0.7", *args, "resume=true")
-    assert "1 ok, 0 diverged, 0 invalid, 2 already written (resume)" in proc.stdout
+    assert "1 ok, 0 diverged, 0 failed, 0 invalid, 2 already written (resume)" in proc.stdout
     new = [p for p in dataset.part_files(tmp_path) if p not in first]
     assert len(new) == 1
     assert pq.read_table(new[0]).column("controller.beta").to_pylist() == [0.7]

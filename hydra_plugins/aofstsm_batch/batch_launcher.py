@@ -103,22 +103,105 @@ class _JobReturn(JobReturn):
 
 
 class InvalidJob(ValueError):
-    """A job of a batch sweep refused at composition or validation (its row: status invalid)."""
+    """A job of a batch sweep refused at composition or validation (its row: status invalid),
+    or one that failed to run (its row: status failed)."""
+
+
+class _KeepOpen:
+    """An executor whose ``close`` is left to :meth:`BatchLauncher.finish`."""
+
+    def __init__(self, executor):
+        self._executor = executor
+
+    def __getattr__(self, name):
+        return getattr(self._executor, name)
+
+    def close(self) -> None:
+        pass
+
+
+#: Jobs per launcher call when ``hydra.sweeper.max_batch_size`` is not set: the grid streams
+#: through the batch launcher in batches, so memory does not grow with the grid.
+DEFAULT_BATCH = 5000
 
 
 class BatchSweeper(BasicSweeper):
-    """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher."""
+    """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher and
+    the grid is streamed: its combinations are generated lazily, ``max_batch_size`` (default
+    ``DEFAULT_BATCH``) at a time, and no JobReturn is kept after its batch, so a 10^6-job grid
+    runs in the memory of one batch."""
 
     def sweep(self, arguments):
         from aofstsm.config import ConfigError
 
         try:
+            if isinstance(getattr(self, "launcher", None), BatchLauncher):
+                return self._stream(arguments)
             return super().sweep(arguments)
         except (InvalidJob, ConfigError) as err:  # ConfigError: a job under the basic launcher
             # The launcher has run and written every valid job and logged each invalid one;
             # end with a short message and a non-zero status instead of a Hydra traceback.
-            print(f"aofstsm: invalid jobs in the sweep; first: {err}", file=sys.stderr)
+            print(f"aofstsm: jobs refused or failed in the sweep; first: {err}", file=sys.stderr)
             sys.exit(1)
+
+    def _stream(self, arguments):
+        import itertools
+
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params_conf = self._parse_config()
+        params_conf.extend(arguments)
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        overrides = parser.parse_overrides(params_conf)
+        lists = self.split_arguments_lists(overrides)
+        sweep_dir = Path(self.config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        size = self.max_batch_size or DEFAULT_BATCH
+        combos = itertools.product(*lists)
+        total = 1
+        for values in lists:
+            total *= len(values)
+        self.launcher.expected_jobs = total
+        first_error = None
+        initial_job_idx = 0
+        try:
+            while True:
+                batch = [list(x) for x in itertools.islice(combos, size)]
+                if not batch:
+                    break
+                results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
+                for r in results:
+                    if r.status == JobStatus.FAILED and first_error is None:
+                        first_error = r._return_value
+                initial_job_idx += len(batch)
+                del results, batch
+        finally:
+            self.launcher.finish()
+        if first_error is not None:
+            raise first_error
+        return []
+
+    @staticmethod
+    def split_arguments_lists(overrides):
+        """Per swept key, the list of its ``key=value`` strings (the basic sweeper's lists,
+        before their product)."""
+        from collections import OrderedDict
+
+        final = OrderedDict()
+        for override in overrides:
+            key = override.get_key_element()
+            if override.is_sweep_override():
+                if not override.is_discrete_sweep():
+                    from hydra.errors import HydraException
+
+                    raise HydraException(
+                        f"BatchSweeper does not support sweep type : {override.value_type.name}"
+                    )
+                final[key] = [f"{key}={val}" for val in override.sweep_string_iterator()]
+            else:
+                final[key] = [f"{key}={override.get_value_element_as_str()}"]
+        return list(final.values())
 
     def validate_batch_is_legal(self, batch) -> None:
         if isinstance(getattr(self, "launcher", None), BatchLauncher):
@@ -299,6 +382,11 @@ class BatchLauncher(Launcher):
         self.config: DictConfig | None = None
         self.hydra_context = None
         self.task_function = None
+        #: Set by the batch sweeper (total jobs of the grid): it calls :meth:`finish` at the end.
+        self.expected_jobs: int | None = None
+        self._state = None
+        self._total = None
+        self._executor = None
 
     def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
         self.config = config
@@ -336,18 +424,96 @@ class BatchLauncher(Launcher):
             _save_config(config.hydra.overrides.task, "overrides.yaml", out)
         return str(job_dir)
 
+    def _check_options(self) -> None:
+        """Refuse a bad launcher option before anything runs: exit status 2, key named."""
+        import numba
+
+        def bad(key, value, allowed):
+            print(
+                f"aofstsm: invalid config: hydra.launcher.{key} = {value!r} is not allowed: "
+                f"{allowed}",
+                file=sys.stderr,
+            )
+            sys.exit(2)
+
+        def integer(v):
+            return isinstance(v, int) and not isinstance(v, bool)
+
+        if self.executor not in ("local", "ray"):
+            bad("executor", self.executor, "'local' or 'ray'")
+        if self.progress not in ("auto", "bar", "off"):
+            bad("progress", self.progress, "'auto', 'bar' or 'off'")
+        limit = numba.config.NUMBA_NUM_THREADS
+        if self.threads is not None and not (integer(self.threads) and 1 <= self.threads <= limit):
+            bad("threads", self.threads, f"null or an integer 1 <= threads <= {limit}")
+        if self.chunk_size is not None and not (integer(self.chunk_size) and self.chunk_size >= 1):
+            bad("chunk_size", self.chunk_size, "null or an integer >= 1")
+        if not (integer(self.max_chunk_bytes) and self.max_chunk_bytes >= 1):
+            bad("max_chunk_bytes", self.max_chunk_bytes, "an integer >= 1 (bytes)")
+
+    def _resume_command(self, sweep_dir: Path) -> str:
+        import shlex
+
+        args = [a for a in sys.argv[1:] if not a.startswith("resume=")]
+        if not any(a.startswith("hydra.sweep.dir=") for a in args):
+            args.append(f"hydra.sweep.dir={sweep_dir}")
+        return shlex.join(["aofstsm", *args, "resume=true"])
+
+    def finish(self) -> None:
+        """End of the sweep: the total line, the directory's rewrite and lock released."""
+        state, self._state = self._state, None
+        try:
+            if state is not None:
+                state.close()
+        finally:
+            if self._executor is not None:
+                self._executor.close()
+                self._executor = None
+        if self._total is not None:
+            print(self._total.line(), file=sys.stdout, flush=True)
+            self._total = None
+
     def launch(self, job_overrides, initial_job_idx: int):
+        try:
+            return self._launch(job_overrides, initial_job_idx)
+        finally:
+            if self.expected_jobs is None:  # not under the batch sweeper: one batch is all
+                self.finish()
+
+    def _launch(self, job_overrides, initial_job_idx: int):
+        import time
+
+        from aofstsm import dataset
         from aofstsm.cli import split_app_config
         from aofstsm.config import ConfigError, from_dict
         from aofstsm.executors import make_executor
         from aofstsm.schema import APP_KEYS
-        from aofstsm.sweep import Job, run_sweep
+        from aofstsm.sweep import Job, SweepReport, SweepState, run_sweep
 
         setup_globals()
         assert self.config is not None and self.hydra_context is not None
+        self._check_options()
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
         sweep_dir.mkdir(parents=True, exist_ok=True)
+        task_overrides = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
+        if self._state is None:
+            try:
+                self._state = SweepState(
+                    sweep_dir,
+                    {
+                        "started_at": time.time(),
+                        "command": dataset.provenance()["aofstsm.command"],
+                        "overrides": task_overrides,
+                        "launcher": "batch",
+                        "executor": self.executor,
+                        "jobs": self.expected_jobs or len(job_overrides),
+                    },
+                )
+            except (dataset.DirectoryLocked, dataset.DatasetWriteError) as err:
+                print(f"aofstsm: {err}", file=sys.stderr)
+                sys.exit(1)
+            self._total = SweepReport(root=sweep_dir)
         config_text = self._write_sweep_provenance(sweep_dir)
         log.info(
             f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
@@ -394,8 +560,10 @@ class BatchLauncher(Launcher):
             if job.error is not None:
                 log.error(f"#{job.num} {' '.join(job.overrides)}: invalid: {job.error}")
 
-        ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
-        executor = make_executor(self.executor, self.threads, ray_options)
+        if self._executor is None:
+            ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
+            self._executor = make_executor(self.executor, self.threads, ray_options)
+        executor = _KeepOpen(self._executor)  # one executor (one Ray) for every batch
         metadata = {
             "aofstsm.config": config_text,
             "aofstsm.sweep": json.dumps(
@@ -410,16 +578,43 @@ class BatchLauncher(Launcher):
                 }
             ),
         }
-        report = run_sweep(
-            jobs,
-            sweep_dir,
-            executor=executor,
-            chunk_size=self.chunk_size,
-            max_chunk_bytes=self.max_chunk_bytes,
-            progress=self.progress,
-            metadata=metadata,
-        )
-        print(report.line(), file=sys.stdout, flush=True)
+        try:
+            report = run_sweep(
+                jobs,
+                sweep_dir,
+                executor=executor,
+                chunk_size=self.chunk_size,
+                max_chunk_bytes=self.max_chunk_bytes,
+                progress=self.progress,
+                metadata=metadata,
+                state=self._state,
+            )
+        except dataset.DatasetWriteError as err:
+            self._total = None
+            self.finish()
+            print(
+                f"aofstsm: {err}; the parts written before are kept in {sweep_dir}",
+                file=sys.stderr,
+            )
+            sys.exit(1)
+        self._total.add(report)
+        if report.signum is not None:
+            import signal
+
+            from aofstsm.stop import EXIT_STATUS
+
+            total = self._total
+            self.finish()
+            finished = total.ok + total.diverged + total.failed
+            print(
+                f"aofstsm: stopped by {signal.Signals(report.signum).name}: kept {finished} "
+                f"finished runs ({total.ok} ok, {total.diverged} diverged, {total.failed} "
+                f"failed) and {total.interrupted} interrupted in {sweep_dir}; resume with: "
+                f"{self._resume_command(sweep_dir)}",
+                file=sys.stderr,
+                flush=True,
+            )
+            sys.exit(EXIT_STATUS.get(report.signum, 128 + int(report.signum)))
 
         returns = []
         for overrides, job, task_cfg, hydra_cfg, job_dir in zip(
@@ -432,10 +627,16 @@ class BatchLauncher(Launcher):
                 working_dir=job_dir or str(sweep_dir),
                 task_name=str(self.config.hydra.job.name),
             )
+            row = report.rows.get(job.num) or {}
             if job.error is not None:
                 ret.status = JobStatus.FAILED
                 ret.return_value = InvalidJob(
                     f"job #{job.num} {' '.join(job.overrides)}: {job.error}"
+                )
+            elif row.get("status") == "failed":
+                ret.status = JobStatus.FAILED
+                ret.return_value = InvalidJob(
+                    f"job #{job.num} {' '.join(job.overrides)}: failed: {row.get('message')}"
                 )
             else:
                 ret.status = JobStatus.COMPLETED
