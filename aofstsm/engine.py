@@ -408,7 +408,8 @@ def _run_chunk(configs: list[cfg.RunConfig], threads: int) -> list[Result]:
             _unfinished(
                 configs[0],
                 "failed",
-                f"the kernel raised {type(err).__name__} ({_need(args, 0)}): {err}",
+                f"the run could not run: the kernel call raised {type(err).__name__} "
+                f"({err}); its per-run buffers need {_need(args, 0)}",
             )
         ]
     metrics, status, t_stop, series = outputs

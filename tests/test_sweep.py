@@ -112,10 +112,14 @@ def test_sweep_dir_layout_and_schema_metadata(grid):
     for name in ("config.yaml", "hydra.yaml", "overrides.yaml"):
         assert (sweep_dir / ".hydra" / name).is_file()
     assert sorted(p.name for p in sweep_dir.iterdir() if not p.name.startswith(".")) == [
+        "launches.jsonl",
         "multirun.yaml",
         "summary",
         "timeseries",
     ]
+    (launch,) = dataset.launches(sweep_dir)
+    assert launch["launch"] == 0 and launch["jobs"] == 6 and launch["launcher"] == "batch"
+    assert "controller.beta=0.1,0.5,0.99" in launch["overrides"]
     for kind in ("summary", "timeseries"):
         parts = dataset.part_files(sweep_dir, kind)
         assert parts

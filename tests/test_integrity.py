@@ -1,0 +1,444 @@
+"""Results that are true: run status, interrupts, write errors, sweep directories, one schema.
+
+Real ``aofstsm --multirun`` subprocesses are signalled, locked out, size-limited and resumed;
+the Parquet results are read by pandas, pyarrow.dataset, DuckDB and polars.
+"""
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pyarrow.dataset as pads
+import pyarrow.parquet as pq
+import pytest
+
+import aofstsm
+from aofstsm import dataset, stop
+from aofstsm.engine import check_slots, kernel_args
+from aofstsm.kernels import layout as L
+from aofstsm.results import load
+
+ENV = {**os.environ, "MPLBACKEND": "Agg"}
+
+
+def cli(*args, cwd=None, **options):
+    return subprocess.run(
+        [sys.executable, "-m", "aofstsm", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=ENV,
+        cwd=cwd,
+        **options,
+    )
+
+
+def start(*args):
+    return subprocess.Popen(
+        [sys.executable, "-m", "aofstsm", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=ENV,
+    )
+
+
+def wait_for(proc, text: bytes, timeout=300) -> bytes:
+    """Read the process's stderr until ``text`` appears (the progress bar has no newlines)."""
+    seen = b""
+    os.set_blocking(proc.stderr.fileno(), False)
+    deadline = time.monotonic() + timeout
+    while text not in seen:
+        assert proc.poll() is None, seen.decode(errors="replace")
+        assert time.monotonic() < deadline, seen.decode(errors="replace")
+        chunk = proc.stderr.read()
+        if chunk:
+            seen += chunk
+        time.sleep(0.05)
+    os.set_blocking(proc.stderr.fileno(), True)
+    return seen
+
+
+# --------------------------------------------------------------------------------------------
+# Status: nothing reads as ok that did not run to T
+# --------------------------------------------------------------------------------------------
+
+
+def window(length):
+    return aofstsm.RunConfig(T=0.5).replace(
+        **{"memory.kind": "window", "memory.window_length": length, "output.timeseries": False}
+    )
+
+
+def test_a_run_that_cannot_allocate_fails_and_the_others_run(compiled):
+    batch = aofstsm.simulate_batch([window(1000), window(10**12), window(2000)])
+    assert [r.status for r in batch] == ["ok", "failed", "ok"]
+    assert "4.47e+04 GiB" in batch[1].message  # 2 joints x 2e12 samples x 8 bytes (+ weights)
+    assert np.isnan(batch[1].t_stop) and np.isnan(batch[1].metrics).all()
+    assert batch[0].t_stop == 0.5 and np.isfinite(batch[2].overall["rmse"])
+    # Alone (Numba raises the worker's error as SystemError): a failed result, no exception.
+    (alone,) = aofstsm.simulate_batch([window(10**12)])
+    assert alone.status == "failed" and "GiB" in alone.message
+
+
+def test_every_slot_is_checked_after_the_kernel():
+    args = kernel_args([aofstsm.RunConfig(T=0.5, output=aofstsm.config.OutputConfig(False))] * 5)
+    status = np.array(
+        [L.STATUS_OK, L.STATUS_OK, L.STATUS_NOT_RUN, L.STATUS_INTERRUPTED, L.STATUS_DIVERGED]
+    )
+    t_stop = np.array([0.5, 0.25, np.nan, 0.1, 0.3])
+    names = [name for name, _ in check_slots(args, status, t_stop, stopped=False)]
+    assert names == ["ok", "failed", "failed", "interrupted", "diverged"]
+    names = [name for name, _ in check_slots(args, status, t_stop, stopped=True)]
+    assert names[2] == "interrupted"
+    assert args.allocate_outputs()[1].tolist() == [L.STATUS_NOT_RUN] * 5
+    assert np.isnan(args.allocate_outputs()[2]).all()
+
+
+def test_the_kernel_honours_the_stop_flag(compiled):
+    config = aofstsm.RunConfig(T=0.5, output=aofstsm.config.OutputConfig(False))
+    args = kernel_args([config, config])
+    flag = np.ones(1, dtype=np.int64)
+    from aofstsm.engine import call_kernel
+
+    _, status, t_stop, _ = call_kernel(args, flag)
+    assert status.tolist() == [L.STATUS_NOT_RUN] * 2 and np.isnan(t_stop).all()
+    # Set from another thread while the kernel runs (nogil): it stops at a poll point.
+    long = aofstsm.RunConfig(T=30.0, output=aofstsm.config.OutputConfig(False))
+    args = kernel_args([long])
+    outputs = args.allocate_outputs()
+    stop.request()
+    try:
+        with stop.signals():  # clears the flag, as a new batch does
+            import threading
+
+            threading.Timer(0.5, stop.request).start()
+            from aofstsm.engine import _kernel_in_worker
+
+            stop.run_in_thread(_kernel_in_worker, args, outputs, 1)
+    finally:
+        stop.FLAG[0] = 0
+    _, status, t_stop, _ = outputs
+    assert status[0] == L.STATUS_INTERRUPTED
+    assert 0 < t_stop[0] < 30.0
+    assert round(t_stop[0] / 1e-3) % L.STOP_POLL_STEPS == 0
+
+
+def test_one_bad_job_gets_its_row_and_never_aborts_the_sweep(tmp_path):
+    proc = cli("-m", "T=0.2,1e9", "output=summary", f"hydra.sweep.dir={tmp_path}")
+    assert proc.returncode != 0, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    df = load(tmp_path).set_index("job")
+    assert list(df.index) == [0, 1]
+    assert df.loc[0, "status"] == "ok" and np.isfinite(df.loc[0, "rmse"])
+    assert df.loc[1, "status"] in ("failed", "invalid") and df.loc[1, "T"] == 1e9
+    assert df.loc[1, "message"]
+
+
+# --------------------------------------------------------------------------------------------
+# Interrupts: SIGINT / SIGTERM on a real sweep, then resume
+# --------------------------------------------------------------------------------------------
+
+# Four 3-s runs (full memory, T = 60 s), one per kernel call, on one thread.
+LONG = [
+    "controller.beta=0.3,0.5,0.7,0.9",
+    "T=60",
+    "output=summary",
+    "hydra.launcher.chunk_size=1",
+    "hydra.launcher.threads=1",
+    "hydra.launcher.progress=bar",
+]
+
+
+def test_sigint_keeps_finished_runs_and_resume_completes(tmp_path):
+    proc = start("-m", *LONG, f"hydra.sweep.dir={tmp_path}")
+    try:
+        wait_for(proc, b"1/4 runs")
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = err.decode()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    (line,) = [x for x in err.splitlines() if "stopped by SIGINT" in x]
+    assert "kept 1 finished runs" in line and "3 interrupted" in line
+    assert "resume=true" in line and f"hydra.sweep.dir={tmp_path}" in line
+    df = load(tmp_path).set_index("job")
+    assert list(df["status"]) == ["ok", "interrupted", "interrupted", "interrupted"]
+    assert df.loc[0, "t_stop"] == 60.0
+    assert 0 < df.loc[1, "t_stop"] < 60.0  # the kernel stopped inside the run
+    assert np.isnan(df.loc[2, "t_stop"])  # never started
+    # Resume: the same command with resume=true, exactly one row per job afterwards.
+    resume = line.split("resume with: ", 1)[1].split()[1:]
+    proc = cli(*[a for a in resume if "progress" not in a])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "1 already written (resume)" in proc.stdout
+    raw = pd.read_parquet(tmp_path / "summary")
+    assert sorted(raw["job"]) == [0, 1, 2, 3] and (raw["status"] == "ok").all()
+    assert len(dataset.launches(tmp_path)) == 2
+
+
+def test_sigterm_and_a_second_writer_is_refused(tmp_path):
+    proc = start("-m", *LONG, f"hydra.sweep.dir={tmp_path}")
+    try:
+        wait_for(proc, b"1/4 runs")
+        # A second sweep into the live directory (the resume that used to delete its files).
+        second = cli("-m", *LONG[:3], "resume=true", f"hydra.sweep.dir={tmp_path}")
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert second.returncode == 1
+    assert f"{tmp_path} is being written by another aofstsm process (pid {proc.pid}" in (
+        second.stderr
+    )
+    assert "Traceback" not in second.stderr
+    assert proc.returncode == 143, err.decode()
+    assert "stopped by SIGTERM" in err.decode()
+    df = load(tmp_path)
+    assert df.loc[0, "status"] == "ok" and len(df) == 4
+    assert len(dataset.launches(tmp_path)) == 1  # the refused writer recorded nothing
+
+
+# --------------------------------------------------------------------------------------------
+# Write errors: one line, what was written is kept
+# --------------------------------------------------------------------------------------------
+
+
+def _limit_file_size():
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # EFBIG instead of a kill
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64 << 10, 64 << 10))
+
+
+def test_file_size_limit_is_one_line_and_keeps_what_was_written(tmp_path):
+    first = cli("-m", "controller.beta=0.5", "T=0.2", f"hydra.sweep.dir={tmp_path}")
+    assert first.returncode == 0, first.stderr
+    before = dataset.part_files(tmp_path, "summary")
+    # 2 s of full time series is about 1 MB per run: over the 64 KiB limit.
+    proc = cli(
+        "-m",
+        "controller.beta=0.6",
+        "T=2",
+        f"hydra.sweep.dir={tmp_path}",
+        preexec_fn=_limit_file_size,
+    )
+    assert proc.returncode == 1
+    assert "Traceback" not in proc.stderr
+    (line,) = [x for x in proc.stderr.splitlines() if "cannot write" in x]
+    assert "EFBIG" in line and str(tmp_path / "timeseries") in line and "kept" in line
+    assert dataset.part_files(tmp_path, "summary") == before
+    assert not list(tmp_path.glob("*/.part-*.tmp"))
+    assert list(load(tmp_path)["controller.beta"]) == [0.5]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
+def test_read_only_directory_is_one_line(tmp_path):
+    (tmp_path / "summary").mkdir()
+    (tmp_path / "summary").chmod(0o555)
+    try:
+        proc = cli("-m", "T=0.1", "output=summary", f"hydra.sweep.dir={tmp_path}")
+    finally:
+        (tmp_path / "summary").chmod(0o755)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "cannot write" in proc.stderr and "EACCES" in proc.stderr
+
+
+def test_write_part_fsyncs_and_reports_os_errors(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    table = dataset.summary_table([])
+    with pytest.raises(dataset.DatasetWriteError, match=r"cannot write .*file/summary/p: .*"):
+        dataset.write_part(table, blocker / "summary", "p")
+
+
+# --------------------------------------------------------------------------------------------
+# Sweep directories: identity, launches, one row per job, dead writers' temporaries
+# --------------------------------------------------------------------------------------------
+
+
+def test_clean_removes_only_dead_writers_temporaries(tmp_path):
+    (tmp_path / "summary").mkdir()
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    host = dataset._HOST
+    keep = tmp_path / "summary" / f".part-000000-a.parquet.{host}.{live.pid}.tmp"
+    gone = tmp_path / "summary" / f".part-000001-b.parquet.{host}.{dead.pid}.tmp"
+    keep.write_bytes(b"x")
+    gone.write_bytes(b"x")
+    try:
+        assert dataset.clean(tmp_path) == [gone]
+        assert keep.exists() and not gone.exists()
+    finally:
+        live.kill()
+        live.wait()
+
+
+def test_job_numbers_never_collide_and_every_launch_is_kept(tmp_path):
+    common = ["T=0.2", "output=decimated", f"hydra.sweep.dir={tmp_path}"]
+    assert cli("-m", "controller.beta=0.1,0.5", *common).returncode == 0
+    proc = cli("-m", "controller.beta=0.3,0.1", *common, "resume=true")
+    assert proc.returncode == 0, proc.stderr
+    df = load(tmp_path)
+    assert dict(zip(df["controller.beta"], df["job"], strict=True)) == {0.1: 0, 0.5: 1, 0.3: 2}
+    assert df["job"].is_unique and df["run_id"].is_unique
+    ts = load(tmp_path, "timeseries", job=0)
+    assert set(ts["run_id"]) == {df.set_index("job").loc[0, "run_id"]}
+    launched = dataset.launches(tmp_path)
+    assert [x["overrides"] for x in launched] == [
+        ["controller.beta=0.1,0.5", *common[:2]],
+        ["controller.beta=0.3,0.1", *common[:2], "resume=true"],
+    ]
+    assert all(common[2] in x["command"] for x in launched)
+    assert list(df.set_index("job")["launch"]) == [0, 0, 1]
+
+
+@pytest.mark.parametrize("launcher", ["batch", "basic"])
+def test_resume_never_repeats_an_invalid_row(tmp_path, launcher):
+    args = ["-m", f"hydra/launcher={launcher}", "controller.beta=0.5,1.5", "T=0.2"]
+    args += ["output=summary", f"hydra.sweep.dir={tmp_path}"]
+    assert cli(*args).returncode == 1
+    assert cli(*args, "resume=true").returncode == 1
+    raw = pd.read_parquet(tmp_path / "summary")
+    assert sorted(raw["status"]) == ["invalid", "ok"] and sorted(raw["job"]) == [0, 1]
+
+
+def test_the_grid_streams_through_the_launcher_in_batches(tmp_path):
+    proc = cli(
+        "-m",
+        "controller.beta=0.1,0.2,0.3,0.4,0.5",
+        "T=0.1",
+        "output=summary",
+        "hydra.sweeper.max_batch_size=2",
+        f"hydra.sweep.dir={tmp_path}",
+    )
+    assert proc.returncode == 0, proc.stderr
+    (line,) = [x for x in proc.stdout.splitlines() if x.startswith("aofstsm: ")]
+    assert "5 runs: 5 ok" in line and "3 kernel calls" in line
+    df = load(tmp_path)
+    assert list(df["job"]) == [0, 1, 2, 3, 4] and len(dataset.launches(tmp_path)) == 1
+    assert len(dataset.part_files(tmp_path)) == 3  # one part per batch: nothing accumulates
+
+
+# --------------------------------------------------------------------------------------------
+# One schema that every reader reads
+# --------------------------------------------------------------------------------------------
+
+
+def test_every_reader_reads_a_mixed_sweep_dir_whole(tmp_path):
+    duckdb = pytest.importorskip("duckdb")
+    polars = pytest.importorskip("polars")
+    common = ["T=0.2", "output=summary", f"hydra.sweep.dir={tmp_path}"]
+    # Basic launcher: an invalid job and a valid one; then a 3-joint plant and a composition
+    # error into the same directory.
+    cli("-m", "hydra/launcher=basic", "controller.beta=1.5,0.5", *common)
+    cli(
+        "-m",
+        "plant=planar3",
+        "trajectory=sines",
+        "controller.N=[1.99,0.398,0.035]",
+        "controller.beta=0.5,0.6",
+        *common,
+        "resume=true",
+    )
+    cli("-m", "controller.beta=abc,0.7", *common, "resume=true")
+    parts = dataset.part_files(tmp_path)
+    assert len(parts) >= 4
+    schemas = {pq.read_schema(p).remove_metadata() for p in parts}
+    assert len(schemas) == 1
+    (schema,) = schemas
+    assert schema == dataset.summary_schema().remove_metadata()
+    n_rows = 6
+    frames = {
+        "pandas": pd.read_parquet(tmp_path / "summary"),
+        "pyarrow": pads.dataset(tmp_path / "summary", format="parquet").to_table().to_pandas(),
+        "duckdb": duckdb.sql(f"SELECT * FROM read_parquet('{tmp_path}/summary/*.parquet')").df(),
+        "polars": polars.read_parquet(f"{tmp_path}/summary/*.parquet").to_pandas(),
+    }
+    for name, df in frames.items():
+        assert len(df) == n_rows and list(df.columns) == schema.names, name
+    df = frames["pandas"].set_index("job").sort_index()
+    assert sorted(df["status"]) == ["invalid", "invalid", "ok", "ok", "ok", "ok"]
+    three = df[df["n_joints"] == 3]
+    assert len(three) == 2 and three["rmse_j3"].notna().all()
+    two = df[(df["n_joints"] == 2) & (df["status"] == "ok")]
+    assert len(two) == 2 and two["rmse_j2"].notna().all() and two["rmse_j3"].isna().all()
+    assert df[df["status"] == "invalid"]["rmse"].isna().all()
+    # SQL on dotted names: quoted.
+    sql = (
+        f"SELECT \"controller.beta\", rmse FROM read_parquet('{tmp_path}/summary/*.parquet') "
+        "WHERE status = 'ok' AND n_joints = 3 ORDER BY 1"
+    )
+    assert [row[0] for row in duckdb.sql(sql).fetchall()] == [0.5, 0.6]
+
+
+def test_timeseries_parts_have_one_schema(tmp_path):
+    results = aofstsm.simulate_batch([aofstsm.RunConfig(T=0.05)])
+    table = dataset.timeseries_table([("x", results[0])])
+    assert table.schema.remove_metadata() == dataset.TIMESERIES_SCHEMA
+
+
+# --------------------------------------------------------------------------------------------
+# Hydra behaviour
+# --------------------------------------------------------------------------------------------
+
+
+def test_chdir_with_the_basic_launcher_writes_to_the_sweep_dir(tmp_path):
+    proc = cli(
+        "-m",
+        "hydra/launcher=basic",
+        "hydra.job.chdir=true",
+        "hydra.sweep.dir=rel/sweep",
+        "controller.beta=0.5",
+        "T=0.1",
+        "output=summary",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert len(load(tmp_path / "rel" / "sweep")) == 1
+    assert not (tmp_path / "rel" / "sweep" / "0" / "rel").exists()
+    assert f"results: {tmp_path / 'rel' / 'sweep'} (summary/)" in proc.stdout
+
+
+def test_output_summary_names_only_what_was_written(tmp_path):
+    proc = cli("-m", "T=0.1", "output=summary", f"hydra.sweep.dir={tmp_path}")
+    assert proc.returncode == 0
+    assert f"results: {tmp_path} (summary/)" in proc.stdout
+    assert not (tmp_path / "timeseries").exists()
+
+
+@pytest.mark.parametrize(
+    "option",
+    [
+        "executor=bogus",
+        "progress=loud",
+        "threads=0",
+        "chunk_size=0",
+        "chunk_size=-3",
+        "max_chunk_bytes=-1",
+    ],
+)
+def test_launcher_options_are_validated(tmp_path, option):
+    proc = cli("-m", "T=0.1", f"hydra.launcher.{option}", f"hydra.sweep.dir={tmp_path}")
+    key = option.split("=")[0]
+    assert proc.returncode == 2, proc.stderr
+    assert f"hydra.launcher.{key} = " in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "summary").exists()
+
+
+def test_json_of_the_config_round_trips(tmp_path):
+    from aofstsm.sweep import Job, run_sweep
+
+    config = aofstsm.RunConfig(T=0.05)
+    run_sweep([Job(0, [], config=config)], tmp_path, progress="off")
+    row = load(tmp_path).iloc[0]
+    assert aofstsm.config.from_dict(json.loads(row["config"])) == config
