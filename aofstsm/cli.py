@@ -182,7 +182,16 @@ def _hydra_main(cfg: DictConfig):
 def main():
     """Console-script entry point."""
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    _hydra_main()
+    try:
+        _hydra_main()
+    except KeyboardInterrupt as err:  # a single run or a basic-launcher job stopped (aofstsm.stop)
+        import signal
+
+        from aofstsm.stop import EXIT_STATUS
+
+        signum = getattr(err, "signum", signal.SIGINT)
+        print(f"aofstsm: stopped by {signal.Signals(signum).name}", file=sys.stderr)
+        sys.exit(EXIT_STATUS.get(signum, 130))
 
 
 if __name__ == "__main__":

@@ -2,16 +2,25 @@
 
 Layout, at the run directory (single run) or the sweep directory (``--multirun``)::
 
-    summary/part-<first job>-<token>.parquet      one row per run
+    summary/part-<first job>-<token>.parquet      one row per job
     timeseries/part-<first job>-<token>.parquet   long format, same token as its summary part
+    launches.jsonl                                one line per launch into the directory
+    .aofstsm.lock                                 the writers' lock
 
-*Summary* columns: ``run_id`` (16 hex digits of the resolved config's hash), ``job`` (Hydra's
-job number), ``status`` (ok / diverged / invalid) and ``message``; every resolved config field as
-its own typed column (``controller.beta`` float64, ``seed`` int64, ``memory.kind`` string; a
-per-joint field as ``controller.N[0]``, ``controller.N[1]``... plus ``controller.N`` when all joints
-share one value); ``t_stop``; every metric of SPEC §8, overall (``rmse_after``) and per joint
-(``rmse_after_j1``); ``wall_time`` (the run's share of its kernel call, s), ``finished_at``,
-``overrides`` (the job's command-line overrides) and ``config`` (the resolved config as JSON).
+*Summary*: one schema for every part (:func:`summary_schema`), whatever its rows, launcher or
+plant, so that pandas, ``pyarrow.dataset``, DuckDB and polars read a directory whole. Columns:
+``run_id`` (16 hex digits of the resolved config's hash: the run's identity), ``job`` (unique in
+the directory across launches), ``status`` (ok / diverged / failed / interrupted / invalid) and
+``message`` (why it failed, was stopped, diverged or was refused); every resolved config field as
+its own typed column (``controller.beta`` float64, ``seed`` int64, ``memory.kind`` string); a
+per-joint field as ``controller.N`` (the value every joint shares, else null) plus
+``controller.N[0]`` … ``controller.N[7]`` (null beyond the plant's joints); ``n_joints``;
+``t_stop``; every metric of model §8 overall (``rmse_after``) and for joints 1 … 8
+(``rmse_after_j1`` …); ``wall_time`` (the run's share of its kernel call, s), ``finished_at``,
+``launch`` (its line in ``launches.jsonl``), ``hydra_job`` (Hydra's ``job.num`` in that launch),
+``overrides`` (the job's command-line overrides) and ``config`` (the resolved config as JSON,
+every value, also of a plant with more than :data:`MAX_JOINTS` joints). Nulls where a row has no
+value (a refused job's metrics, a failed run's ``t_stop``).
 
 *Time series* columns: ``run_id``, ``t``, ``joint`` (1-based) and one column per signal of
 :data:`aofstsm.kernels.layout.SIGNAL_NAMES`, sorted by (run_id, t, joint) so that row-group
@@ -21,10 +30,14 @@ Every part carries provenance in its schema metadata: ``aofstsm.versions`` (aofs
 numpy, pyarrow, python), ``aofstsm.command`` (the command line), ``aofstsm.config`` (the resolved
 config of the launch) and whatever else the caller adds.
 
-Writes are atomic: a part is written to a hidden temporary name (``.part-….tmp``), flushed to disk
-and renamed, so a killed writer never leaves a partial ``part-*.parquet``; readers skip hidden
-files. A time-series part is renamed before its summary part, and a run counts as written only
-once its summary row is, so ``resume`` never trusts a half-written pair.
+Writes are atomic: a part is written to a hidden temporary named after its writer
+(``.part-….HOST.PID.tmp``), fsynced, renamed, and the directory fsynced, so a killed writer never
+leaves a partial ``part-*.parquet``; readers skip hidden files. A time-series part is renamed
+before its summary part, and a run counts as written only once its summary row is, so
+``resume`` never trusts a half-written pair. Writers take an exclusive lock on the directory
+(:func:`writer_lock`; a second writer is refused, naming the holder) and only remove
+temporaries of dead writers. An OS error (disk full, read-only, file-size limit) is one
+:class:`DatasetWriteError` line naming the path and the cause; what was written stays.
 """
 
 from __future__ import annotations
