@@ -159,6 +159,7 @@ def test_sigint_keeps_finished_runs_and_resume_completes(tmp_path):
     proc = start("-m", *LONG, f"hydra.sweep.dir={tmp_path}")
     try:
         wait_for(proc, b"1/4 runs")
+        time.sleep(1.0)  # well inside the second 3-s run
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=120)
     finally:
