@@ -253,6 +253,15 @@ def test_read_only_directory_is_one_line(tmp_path):
     assert "cannot write" in proc.stderr and "EACCES" in proc.stderr
 
 
+def test_a_sweep_dir_that_cannot_be_made_is_one_line(tmp_path):
+    (tmp_path / "file").write_text("x")
+    proc = cli("-m", "T=0.1", "output=summary", f"hydra.sweep.dir={tmp_path}/file/sweep")
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"aofstsm: cannot write {tmp_path}/file/sweep")
+    assert "ENOTDIR" in line or "EEXIST" in line
+
+
 def test_write_part_fsyncs_and_reports_os_errors(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")

@@ -107,6 +107,17 @@ class InvalidJob(ValueError):
     or one that failed to run (its row: status failed)."""
 
 
+def _cannot_write(path, err: OSError):
+    """One line naming the path and the cause, exit status 1 (no traceback)."""
+    import errno
+
+    cause = err.strerror or str(err)
+    if err.errno in errno.errorcode:
+        cause += f" ({errno.errorcode[err.errno]})"
+    print(f"aofstsm: cannot write {path}: {cause}", file=sys.stderr)
+    sys.exit(1)
+
+
 class _KeepOpen:
     """An executor whose ``close`` is left to :meth:`BatchLauncher.finish`."""
 
@@ -155,8 +166,11 @@ class BatchSweeper(BasicSweeper):
         overrides = parser.parse_overrides(params_conf)
         lists = self.split_arguments_lists(overrides)
         sweep_dir = Path(self.config.hydra.sweep.dir)
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        try:
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+            OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        except OSError as err:
+            _cannot_write(sweep_dir / "multirun.yaml", err)
         size = self.max_batch_size or DEFAULT_BATCH
         combos = itertools.product(*lists)
         total = 1
@@ -495,7 +509,10 @@ class BatchLauncher(Launcher):
         self._check_options()
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
-        sweep_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            _cannot_write(sweep_dir, err)
         task_overrides = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
         if self._state is None:
             try:
@@ -514,7 +531,11 @@ class BatchLauncher(Launcher):
                 print(f"aofstsm: {err}", file=sys.stderr)
                 sys.exit(1)
             self._total = SweepReport(root=sweep_dir)
-        config_text = self._write_sweep_provenance(sweep_dir)
+        try:
+            config_text = self._write_sweep_provenance(sweep_dir)
+        except OSError as err:
+            self.finish()
+            _cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
         log.info(
             f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
         )
