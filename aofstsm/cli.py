@@ -84,7 +84,14 @@ def run_job(
     info = ensure_compiled()
     out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
     start = time.perf_counter()
-    result = simulate(config)
+    try:
+        result = simulate(config)
+    except KeyboardInterrupt as err:  # aofstsm.stop.Interrupted: the run's row says so
+        results = getattr(err, "results", None)
+        if root is not None and results is not None:
+            dataset.write_job(root, job, rid, overrides, config, results[0], metadata=metadata)
+            err.root = root
+        raise
     wall = time.perf_counter() - start
     if root is not None:
         dataset.write_job(root, job, rid, overrides, config, result, metadata=metadata)
@@ -190,7 +197,10 @@ def main():
         from aofstsm.stop import EXIT_STATUS
 
         signum = getattr(err, "signum", signal.SIGINT)
-        print(f"aofstsm: stopped by {signal.Signals(signum).name}", file=sys.stderr)
+        where = (
+            f"; the run is recorded as interrupted in {err.root}" if hasattr(err, "root") else ""
+        )
+        print(f"aofstsm: stopped by {signal.Signals(signum).name}{where}", file=sys.stderr)
         sys.exit(EXIT_STATUS.get(signum, 130))
 
 

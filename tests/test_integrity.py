@@ -48,19 +48,21 @@ def start(*args):
     )
 
 
-def wait_for(proc, text: bytes, timeout=300) -> bytes:
-    """Read the process's stderr until ``text`` appears (the progress bar has no newlines)."""
+def wait_for(proc, text: bytes, timeout=300, stream="stderr") -> bytes:
+    """Read the process's stderr (or stdout) until ``text`` appears (the progress bar has no
+    newlines)."""
+    pipe = getattr(proc, stream)
     seen = b""
-    os.set_blocking(proc.stderr.fileno(), False)
+    os.set_blocking(pipe.fileno(), False)
     deadline = time.monotonic() + timeout
     while text not in seen:
         assert proc.poll() is None, seen.decode(errors="replace")
         assert time.monotonic() < deadline, seen.decode(errors="replace")
-        chunk = proc.stderr.read()
+        chunk = pipe.read()
         if chunk:
             seen += chunk
         time.sleep(0.05)
-    os.set_blocking(proc.stderr.fileno(), True)
+    os.set_blocking(pipe.fileno(), True)
     return seen
 
 
@@ -208,6 +210,28 @@ def test_sigterm_and_a_second_writer_is_refused(tmp_path):
     df = load(tmp_path)
     assert df.loc[0, "status"] == "ok" and len(df) == 4
     assert len(dataset.launches(tmp_path)) == 1  # the refused writer recorded nothing
+
+
+def test_sigint_under_the_basic_launcher_records_the_run_as_interrupted(tmp_path):
+    args = ["-m", "hydra/launcher=basic", *LONG[:3], f"hydra.sweep.dir={tmp_path}"]
+    args[2] = "controller.beta=0.3,0.5"
+    proc = start(*args)
+    try:
+        wait_for(proc, b"#1 : controller.beta=0.5", stream="stdout")
+        time.sleep(2.0)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err.decode()
+    assert f"stopped by SIGINT; the run is recorded as interrupted in {tmp_path}" in err.decode()
+    df = load(tmp_path).set_index("job")
+    assert list(df["status"]) == ["ok", "interrupted"] and 0 < df.loc[1, "t_stop"] < 60.0
+    proc = cli(*args, "resume=true")
+    assert proc.returncode == 0, proc.stderr
+    raw = pd.read_parquet(tmp_path / "summary")
+    assert sorted(raw["job"]) == [0, 1] and (raw["status"] == "ok").all()
 
 
 # --------------------------------------------------------------------------------------------
