@@ -192,6 +192,7 @@ def test_sigterm_and_a_second_writer_is_refused(tmp_path):
     proc = start("-m", *LONG, f"hydra.sweep.dir={tmp_path}")
     try:
         wait_for(proc, b"1/4 runs")
+        multirun_yaml = (tmp_path / "multirun.yaml").read_text()
         # A second sweep into the live directory (the resume that used to delete its files).
         second = cli("-m", *LONG[:3], "resume=true", f"hydra.sweep.dir={tmp_path}")
         assert proc.poll() is None
@@ -210,6 +211,7 @@ def test_sigterm_and_a_second_writer_is_refused(tmp_path):
     df = load(tmp_path)
     assert df.loc[0, "status"] == "ok" and len(df) == 4
     assert len(dataset.launches(tmp_path)) == 1  # the refused writer recorded nothing
+    assert (tmp_path / "multirun.yaml").read_text() == multirun_yaml
 
 
 def test_sigint_under_the_basic_launcher_records_the_run_as_interrupted(tmp_path):

@@ -166,17 +166,19 @@ class BatchSweeper(BasicSweeper):
         overrides = parser.parse_overrides(params_conf)
         lists = self.split_arguments_lists(overrides)
         sweep_dir = Path(self.config.hydra.sweep.dir)
-        try:
-            sweep_dir.mkdir(parents=True, exist_ok=True)
-            OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
-        except OSError as err:
-            _cannot_write(sweep_dir / "multirun.yaml", err)
         size = self.max_batch_size or DEFAULT_BATCH
         combos = itertools.product(*lists)
         total = 1
         for values in lists:
             total *= len(values)
         self.launcher.expected_jobs = total
+        # The directory's writer lock first: a refused second writer touches nothing.
+        self.launcher.open(sweep_dir)
+        try:
+            OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        except OSError as err:
+            self.launcher.finish()
+            _cannot_write(sweep_dir / "multirun.yaml", err)
         first_error = None
         initial_job_idx = 0
         try:
@@ -473,6 +475,39 @@ class BatchLauncher(Launcher):
             args.append(f"hydra.sweep.dir={sweep_dir}")
         return shlex.join(["aofstsm", *args, "resume=true"])
 
+    def open(self, sweep_dir: Path, n_jobs: int | None = None) -> None:
+        """Take the sweep directory's writer lock and record the launch (once per sweep);
+        a bad launcher option, a locked or unwritable directory end the command here."""
+        import time
+
+        from aofstsm import dataset
+        from aofstsm.sweep import SweepReport, SweepState
+
+        self._check_options()
+        if self._state is not None:
+            return
+        try:
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            _cannot_write(sweep_dir, err)
+        task_overrides = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
+        try:
+            self._state = SweepState(
+                sweep_dir,
+                {
+                    "started_at": time.time(),
+                    "command": dataset.provenance()["aofstsm.command"],
+                    "overrides": task_overrides,
+                    "launcher": "batch",
+                    "executor": self.executor,
+                    "jobs": self.expected_jobs or n_jobs,
+                },
+            )
+        except (dataset.DirectoryLocked, dataset.DatasetWriteError) as err:
+            print(f"aofstsm: {err}", file=sys.stderr)
+            sys.exit(1)
+        self._total = SweepReport(root=sweep_dir)
+
     def finish(self) -> None:
         """End of the sweep: the total line, the directory's rewrite and lock released."""
         state, self._state = self._state, None
@@ -495,42 +530,19 @@ class BatchLauncher(Launcher):
                 self.finish()
 
     def _launch(self, job_overrides, initial_job_idx: int):
-        import time
-
         from aofstsm import dataset
         from aofstsm.cli import split_app_config
         from aofstsm.config import ConfigError, from_dict
         from aofstsm.executors import make_executor
         from aofstsm.schema import APP_KEYS
-        from aofstsm.sweep import Job, SweepReport, SweepState, run_sweep
+        from aofstsm.sweep import Job, run_sweep
 
         setup_globals()
         assert self.config is not None and self.hydra_context is not None
         self._check_options()
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
-        try:
-            sweep_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            _cannot_write(sweep_dir, err)
-        task_overrides = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
-        if self._state is None:
-            try:
-                self._state = SweepState(
-                    sweep_dir,
-                    {
-                        "started_at": time.time(),
-                        "command": dataset.provenance()["aofstsm.command"],
-                        "overrides": task_overrides,
-                        "launcher": "batch",
-                        "executor": self.executor,
-                        "jobs": self.expected_jobs or len(job_overrides),
-                    },
-                )
-            except (dataset.DirectoryLocked, dataset.DatasetWriteError) as err:
-                print(f"aofstsm: {err}", file=sys.stderr)
-                sys.exit(1)
-            self._total = SweepReport(root=sweep_dir)
+        self.open(sweep_dir, len(job_overrides))
         try:
             config_text = self._write_sweep_provenance(sweep_dir)
         except OSError as err:
