@@ -75,12 +75,17 @@ def run_job(
     announce_compile(out)
     out(ready_line(ensure_compiled()))
     start = time.perf_counter()
-    result = simulate(config, memory_budget=memory_budget)
+    try:
+        result = simulate(config, memory_budget=memory_budget)
+    except KeyboardInterrupt as err:  # aofstsm.stop.Interrupted: the run's row says so
+        results = getattr(err, "results", None)
+        if root is not None and results is not None:
+            dataset.write_job(root, job, rid, overrides, config, results[0], metadata=metadata)
+            err.root = root
+        raise
     wall = time.perf_counter() - start
     if root is not None:
-        writer = dataset.DatasetWriter(root, metadata)
-        writer.add(dataset.Record(job, rid, list(overrides), config, result, None, time.time()))
-        writer.close()
+        dataset.write_job(root, job, rid, overrides, config, result, metadata=metadata)
     c = config
     out(
         f"{c.controller.kind} {c.observer.feedback}-feedback beta={c.controller.beta} "
@@ -102,7 +107,10 @@ def _job_context():
     job = int(hc.job.num) if multirun and hc.job.get("num") is not None else 0
     task = OmegaConf.to_container(hc.overrides.task, resolve=False)  # seed=${...} stays text
     overrides = [o for o in task if not o.startswith("resume=")]
-    return multirun, Path(str(root)).absolute(), job, overrides
+    root = Path(str(root))
+    if not root.is_absolute():  # hydra.job.chdir=true: relative to where the command ran
+        root = Path(str(hc.runtime.cwd)) / root
+    return multirun, root, job, overrides
 
 
 @hydra.main(version_base=None, config_path=CONF_PATH, config_name="config")
@@ -121,11 +129,7 @@ def _hydra_main(cfg: DictConfig):
             print(f"aofstsm: invalid config: {err}", file=sys.stderr)
             sys.exit(2)
         # One job of a sweep (basic launcher): record it as invalid and fail only this job.
-        writer = dataset.DatasetWriter(root)
-        writer.add(
-            dataset.Record(job, dataset.invalid_run_id(overrides), overrides, error=str(err))
-        )
-        writer.close()
+        dataset.write_job(root, job, dataset.invalid_run_id(overrides), overrides, error=str(err))
         raise
     if app["study"] is not None and not multirun:
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
@@ -160,7 +164,9 @@ def _hydra_main(cfg: DictConfig):
         metadata=metadata,
         memory_budget=app["memory_budget"],
     )
-    log.info(f"results: {root} (summary/, timeseries/)")
+    log.info(
+        f"results: {root} ({'summary/, timeseries/' if config.output.timeseries else 'summary/'})"
+    )
     if result is None:
         return None
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
@@ -248,6 +254,17 @@ def main():
         print(f"aofstsm: {_say(err)}", file=sys.stderr)
         print("(HYDRA_FULL_ERROR=1 shows the traceback)", file=sys.stderr)
         sys.exit(1)
+    except KeyboardInterrupt as err:  # a single run or a basic-launcher job stopped (aofstsm.stop)
+        import signal
+
+        from aofstsm.stop import EXIT_STATUS
+
+        signum = getattr(err, "signum", signal.SIGINT)
+        where = (
+            f"; the run is recorded as interrupted in {err.root}" if hasattr(err, "root") else ""
+        )
+        print(f"aofstsm: stopped by {signal.Signals(signum).name}{where}", file=sys.stderr)
+        sys.exit(EXIT_STATUS.get(signum, 130))
 
 
 if __name__ == "__main__":
