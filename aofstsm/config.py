@@ -211,9 +211,14 @@ class NoiseConfig:
 
 @dataclass(frozen=True)
 class MetricsConfig:
-    """Metric settings (SPEC §8)."""
+    """Metric settings (docs/model.md §8).
 
-    transient: float = 1.0
+    ``transient``: the "after" metrics use t >= transient [s]. ``None`` (the default) means the
+    paper's 1 s, shortened to T/2 for runs of T < 2 s so that a short run still has an "after"
+    part (:func:`transient_of`); a value set by hand must be < T.
+    """
+
+    transient: float | None = None
     convergence_tol: float = 1.0e-2
     divergence_bound: float = 100.0
 
@@ -705,8 +710,9 @@ def validate(config: RunConfig) -> RunConfig:
         )
 
     mt = config.metrics
-    _number("metrics.transient", mt.transient, low=0.0, low_open=False)
-    _check_transient(mt.transient, T)
+    if mt.transient is not None:
+        _number("metrics.transient", mt.transient, low=0.0, low_open=False)
+        _check_transient(mt.transient, T)
     _number("metrics.convergence_tol", mt.convergence_tol, low=0.0)
     _number("metrics.divergence_bound", mt.divergence_bound, low=0.0)
 
@@ -736,6 +742,18 @@ def _check_steps(dt: float, T: float) -> None:
             T,
             f"a whole multiple of dt = {dt} (dt must divide T: T / dt = {steps:.6g} steps)",
         )
+
+
+#: The paper's transient: its "after" metrics start at t = 1 s.
+PAPER_TRANSIENT = 1.0
+
+
+def transient_of(config: RunConfig) -> float:
+    """The transient a run's "after" metrics use [s]: ``metrics.transient``, or when it is
+    ``None`` the paper's 1 s, shortened to T/2 for runs of T < 2 s."""
+    if config.metrics.transient is not None:
+        return float(config.metrics.transient)
+    return min(PAPER_TRANSIENT, 0.5 * float(config.T))
 
 
 def _check_transient(transient: float, T: float) -> None:

@@ -218,7 +218,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         run_params[r, L.R_NOISE_SIGMA] = (
             noise_sigma(c.noise.power, c.noise.sample_time) if c.noise.power > 0 else 0.0
         )
-        run_params[r, L.R_TRANSIENT] = c.metrics.transient
+        run_params[r, L.R_TRANSIENT] = cfg.transient_of(c)
         run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
         run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
         run_params[r, L.R_GAMMA1] = ct.gamma1

@@ -17,7 +17,7 @@ defaults:
   - override hydra/sweeper: batch    # Hydra's basic sweeper; leaves composing each job to the batch launcher
 
 metrics:
-  transient: 1.0       # metrics "after" use t >= transient [s]
+  transient: null      # metrics "after" use t >= transient [s]; null: the paper's 1 s (T/2 when T < 2 s)
   convergence_tol: 0.01  # |e| bound for the convergence time [rad]
   divergence_bound: 100.0  # |q| above this [rad] flags the run as diverged
 

@@ -165,3 +165,12 @@ def test_cli_runs_the_default_job(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "rmse_after" in proc.stdout and ": ok" in proc.stdout
     assert (tmp_path / ".hydra" / "config.yaml").exists()
+
+
+def test_default_transient_is_the_papers_and_shortens_for_short_runs():
+    """``metrics.transient: null`` means 1 s, or T/2 when T < 2 s; a value set by hand is kept."""
+    from aofstsm.config import RunConfig, replace, transient_of
+
+    assert transient_of(RunConfig()) == 1.0
+    assert transient_of(RunConfig(T=0.5)) == 0.25
+    assert transient_of(replace(RunConfig(T=0.5), **{"metrics.transient": 0.1})) == 0.1
