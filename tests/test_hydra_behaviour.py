@@ -27,7 +27,7 @@ def test_job_log_file_gets_the_lines_the_terminal_shows(tmp_path, compiled):
     lines = proc.stdout.splitlines()
     # The terminal: the messages alone, as print wrote them (no logging prefix).
     assert any(line.startswith("kernel ready in ") for line in lines), proc.stdout
-    assert lines[-1] == f"results: {tmp_path} (summary/, timeseries/)"
+    assert lines[-1] == f"results: {tmp_path} (summary/)"  # output=summary: no time series
     text = (tmp_path / "aofstsm.log").read_text()
     assert "kernel ready in " in text and f"results: {tmp_path}" in text
     assert "rmse_after" in text and "[INFO]" in text  # the file keeps Hydra's timestamped format

@@ -77,14 +77,24 @@ def window(length):
     )
 
 
-def test_a_run_that_cannot_allocate_fails_and_the_others_run(compiled):
-    batch = aofstsm.simulate_batch([window(1000), window(10**12), window(2000)])
+def huge_history():
+    """A full-memory run whose history (2 joints x 1e11 steps x 8 bytes, 1.5 TB) cannot be
+    allocated."""
+    return aofstsm.RunConfig(T=1e8).replace(
+        **{"memory.kind": "full", "output.timeseries": False}
+    )
+
+
+def test_a_run_that_cannot_allocate_fails_and_the_others_run(compiled, monkeypatch):
+    # A budget that believes the machine has memory it has not: the kernel meets the failure.
+    monkeypatch.setattr(aofstsm.budget, "default_budget", lambda: 2**62)
+    batch = aofstsm.simulate_batch([window(1000), huge_history(), window(2000)])
     assert [r.status for r in batch] == ["ok", "failed", "ok"]
-    assert "4.47e+04 GiB" in batch[1].message  # 2 joints x 2e12 samples x 8 bytes (+ weights)
+    assert "GiB" in batch[1].message
     assert np.isnan(batch[1].t_stop) and np.isnan(batch[1].metrics).all()
     assert batch[0].t_stop == 0.5 and np.isfinite(batch[2].overall["rmse"])
     # Alone (Numba raises the worker's error as SystemError): a failed result, no exception.
-    (alone,) = aofstsm.simulate_batch([window(10**12)])
+    (alone,) = aofstsm.simulate_batch([huge_history()])
     assert alone.status == "failed" and "GiB" in alone.message
 
 
