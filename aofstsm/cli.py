@@ -23,7 +23,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
-from aofstsm import schema
+from aofstsm import objective, schema
 from aofstsm.config import ConfigError, RunConfig, from_dict, validate
 
 log = logging.getLogger("aofstsm")
@@ -38,6 +38,7 @@ def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     data = dict(data)
     data.pop("hydra", None)
     app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
+    app["objective"] = objective.from_app(app["objective"])  # ConfigError names objective.<key>
     return validate(from_dict(data)), app
 
 
@@ -139,6 +140,8 @@ def _job_context():
 def _hydra_main(cfg: DictConfig):
     import json
 
+    from hydra.core.hydra_config import HydraConfig
+
     from aofstsm import dataset
 
     multirun, root, job, overrides = _job_context()
@@ -155,6 +158,8 @@ def _hydra_main(cfg: DictConfig):
             dataset.Record(job, dataset.invalid_run_id(overrides), overrides, error=str(err))
         )
         writer.close()
+        if objective.optimizing(HydraConfig.get().sweeper):  # a tuning sweeper gets a score
+            return objective.invalid_score(objective.from_app_or_default(data.get("objective")))
         raise
     if app["study"] is not None and not multirun:
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
@@ -169,12 +174,21 @@ def _hydra_main(cfg: DictConfig):
             {"overrides": overrides, "launcher": "task function", "multirun": multirun}
         ),
     }
+    obj = app["objective"]
+    if obj.active and obj.seeds is not None:  # a robust trial: one kernel call over its seeds
+        from aofstsm.tuning import run_trial
+
+        value = run_trial(config, obj, root=root, job=job, overrides=overrides, metadata=metadata)
+        print(f"results: {root} (summary/, timeseries/); objective = {value}")
+        return value
     result = run_job(
         config, root=root, job=job, overrides=overrides, resume=app["resume"], metadata=metadata
     )
     print(f"results: {root} (summary/, timeseries/)")
     if result is None:
         return None
+    if obj.active:  # a float (a list for several metrics), as Hydra's tuning sweepers expect
+        return objective.score([result.summary()], obj, config.T)
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
     row.update(result.overall)
     return row

@@ -19,9 +19,17 @@ from dataclasses import MISSING, fields, is_dataclass
 from typing import Any
 
 from aofstsm import config as cfg
+from aofstsm.objective import ObjectiveConfig
 
 #: Keys of the app config that are not part of a run (handled by the CLI / launcher).
-APP_KEYS = {"resume": (bool, False), "study": (Any, None)}
+#: ``objective``: what a tuning trial returns (aofstsm.objective); ``search``: free variables of
+#: a search space that presets interpolate into run keys (e.g. per-joint gains).
+APP_KEYS = {
+    "resume": (bool, False),
+    "study": (Any, None),
+    "objective": (ObjectiveConfig, None),
+    "search": (Any, None),
+}
 
 SCHEMA_NAME = "aofstsm_schema"
 
@@ -51,7 +59,10 @@ def schema_class(cls, name: str | None = None, extra: dict | None = None):
         else:
             specs.append((f.name, Any, dataclasses.field(default=default)))
     for key, (typ, default) in (extra or {}).items():
-        specs.append((key, typ, dataclasses.field(default=default)))
+        if is_dataclass(typ):  # a typed app block (objective): its keys are checked too
+            specs.append((key, typ, dataclasses.field(default_factory=typ)))
+        else:
+            specs.append((key, typ, dataclasses.field(default=default)))
     return dataclasses.make_dataclass(name or f"{cls.__name__}Schema", specs)
 
 

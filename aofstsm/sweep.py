@@ -37,6 +37,13 @@ class Job:
     #: The config as composed, when it failed validation (fills the invalid row's columns).
     unvalidated: RunConfig | None = None
     resume: bool = False
+    #: Key of its entry in :attr:`SweepReport.rows` (default: ``num``); a tuning trial run
+    #: once per seed keeps one job number and gets one key per seed.
+    key: object = None
+
+    @property
+    def row_key(self):
+        return self.num if self.key is None else self.key
 
 
 @dataclass
@@ -51,7 +58,8 @@ class SweepReport:
     skipped: int = 0
     wall: float = 0.0
     kernel_calls: int = 0
-    #: Per job number: ``{"run_id", "status", "message", <overall metrics>}``.
+    #: Per job number (:attr:`Job.row_key`): ``{"run_id", "status", "message", <metrics>}``
+    #: with overall and per-joint metrics (``rmse_after``, ``rmse_after_j1``).
     rows: dict[int, dict] = field(default_factory=dict)
 
     def line(self) -> str:
@@ -143,12 +151,12 @@ def run_sweep(
                 )
             )
             report.invalid += 1
-            report.rows[job.num] = {"run_id": rid, "status": "invalid", "message": job.error}
+            report.rows[job.row_key] = {"run_id": rid, "status": "invalid", "message": job.error}
             continue
         rid = dataset.run_id(job.config)
         if job.resume and rid in done:
             report.skipped += 1
-            report.rows[job.num] = {"run_id": rid, "status": "skipped", "message": "resume"}
+            report.rows[job.row_key] = {"run_id": rid, "status": "skipped", "message": "resume"}
             continue
         by_run.setdefault(rid, []).append(job)
 
@@ -185,8 +193,8 @@ def run_sweep(
                     else:
                         report.ok += 1
                     row = {"run_id": rid, "status": result.status, "t_stop": result.t_stop}
-                    row.update(result.overall)
-                    report.rows[job.num] = row
+                    row.update(result.summary())  # per-joint too: objectives may name a joint
+                    report.rows[job.row_key] = row
                     n_jobs += 1
             bar.update(n_jobs)
     finally:

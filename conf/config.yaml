@@ -26,6 +26,17 @@ T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
 resume: false          # skip runs whose summary row is already in the results directory
 
+# What a job returns to a tuning sweeper (hydra/sweeper=optuna, aofstsm_optuna) and to
+# aofstsm.tune; scoring and penalties in aofstsm/objective.py.
+objective:
+  metric: rmse_after   # a summary metric, overall or per joint (rmse_after_j2); a list: multi-objective
+  direction: minimize  # or maximize; a list as long as metric
+  seeds: null          # a list of noise seeds: each trial runs once per seed (one kernel call)
+  aggregate: mean      # mean | mean_std (mean + k * std over the seeds)
+  k: 1.0
+  torque_limit: null   # peak |tau| bound [N m]: over it the trial scores a penalty
+  penalty: 1.0e6       # penalty scale p: over-limit (p, 2p], diverged (2p, 3p], invalid 3p
+
 hydra:
   job:
     name: aofstsm

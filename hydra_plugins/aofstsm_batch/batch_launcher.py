@@ -340,8 +340,10 @@ class BatchLauncher(Launcher):
         from aofstsm.cli import split_app_config
         from aofstsm.config import ConfigError, from_dict
         from aofstsm.executors import make_executor
+        from aofstsm.objective import from_app_or_default, optimizing
         from aofstsm.schema import APP_KEYS
         from aofstsm.sweep import Job, run_sweep
+        from aofstsm.tuning import expand_seeds, job_return
 
         setup_globals()
         assert self.config is not None and self.hydra_context is not None
@@ -357,17 +359,18 @@ class BatchLauncher(Launcher):
 
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = _Composer(self.hydra_context, self.config)
-        jobs, task_cfgs, hydra_cfgs, job_dirs = [], [], [], []
+        jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
         for idx, overrides in enumerate(job_overrides):
             num = initial_job_idx + idx
             overrides = list(overrides)
             shown = [o for o in overrides if not o.startswith("resume=")]
-            task_cfg = hydra_cfg = None
+            task_cfg = hydra_cfg = objective = None
             try:
                 task_cfg, data, hydra_cfg = composer.compose(overrides, num)
                 resume = bool(data.get("resume", False))
                 try:
-                    config, _ = split_app_config(data)
+                    config, app = split_app_config(data)
+                    objective = app["objective"]
                     job = Job(num, shown, config=config, resume=resume)
                 except ConfigError as err:
                     try:
@@ -377,11 +380,14 @@ class BatchLauncher(Launcher):
                     except ConfigError:
                         unvalidated = None
                     job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
+                    objective = from_app_or_default(data.get("objective"))
             except Exception as err:  # composition: unknown key, wrong type, bad override
                 job = Job(num, shown, error=_one_line(err))
+                objective = from_app_or_default(None)
             if task_cfg is None and job.error is None:
                 task_cfg = data  # made a DictConfig only if someone reads JobReturn.cfg
             jobs.append(job)
+            objectives.append(objective)
             task_cfgs.append(task_cfg)
             hydra_cfgs.append(hydra_cfg)
             job_dirs.append(
@@ -410,11 +416,15 @@ class BatchLauncher(Launcher):
                 }
             ),
         }
+        # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
+        # is one kernel call unless chunk_size says otherwise; every job returns a score.
+        tuning = optimizing(self.config.hydra.sweeper)
+        run_jobs = expand_seeds(jobs, objectives)
         report = run_sweep(
-            jobs,
+            run_jobs,
             sweep_dir,
             executor=executor,
-            chunk_size=self.chunk_size,
+            chunk_size=self.chunk_size or (len(run_jobs) if tuning else None),
             max_chunk_bytes=self.max_chunk_bytes,
             progress=self.progress,
             metadata=metadata,
@@ -422,8 +432,8 @@ class BatchLauncher(Launcher):
         print(report.line(), file=sys.stdout, flush=True)
 
         returns = []
-        for overrides, job, task_cfg, hydra_cfg, job_dir in zip(
-            job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, strict=True
+        for overrides, job, task_cfg, hydra_cfg, job_dir, objective in zip(
+            job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, objectives, strict=True
         ):
             ret = _JobReturn(
                 overrides=list(overrides),
@@ -432,7 +442,12 @@ class BatchLauncher(Launcher):
                 working_dir=job_dir or str(sweep_dir),
                 task_name=str(self.config.hydra.job.name),
             )
-            if job.error is not None:
+            if tuning or (job.error is None and objective is not None and objective.active):
+                # a score (the documented penalty for a refused or diverged trial), never a
+                # failure: an optimising sweeper would stop the study on a FAILED job
+                ret.status = JobStatus.COMPLETED
+                ret.return_value = job_return(job, objective, report.rows)
+            elif job.error is not None:
                 ret.status = JobStatus.FAILED
                 ret.return_value = InvalidJob(
                     f"job #{job.num} {' '.join(job.overrides)}: {job.error}"

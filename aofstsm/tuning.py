@@ -1,0 +1,383 @@
+"""Gain tuning at batch-kernel speed: Optuna's ask/tell, one kernel call per batch of trials.
+
+:func:`tune` is the Python form of ``aofstsm -m hparams_search=...`` (Hydra's Optuna sweeper
+with the batch launcher): ask ``batch_size`` trials, simulate all of them (times the objective's
+seeds) in one :func:`aofstsm.simulate_batch` call, tell the scores
+(:mod:`aofstsm.objective`), repeat. Both forms score trials identically.
+
+The helpers below are shared with the task function (``hydra/launcher=basic``), the batch
+launcher and the comparison study: :func:`run_trial` (one robust trial), :func:`expand_seeds`
+and :func:`job_return` (the launcher's trials and return values), :func:`pareto_mask`,
+:func:`write_pareto` (a multi-objective front as Parquet and a figure).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from aofstsm import dataset
+from aofstsm import objective as objective_mod
+from aofstsm.config import ConfigError, RunConfig, validate
+from aofstsm.objective import ObjectiveConfig
+
+_INDEXED = re.compile(r"^(?P<key>[\w.]+)\[(?P<index>\d+)\]$")
+
+
+# --------------------------------------------------------------------------------------------
+# Trials of the Hydra launchers
+# --------------------------------------------------------------------------------------------
+
+
+def run_trial(
+    config: RunConfig,
+    obj: ObjectiveConfig,
+    *,
+    root=None,
+    job=0,
+    overrides=(),
+    metadata=None,
+    threads=None,
+):
+    """Simulate one trial once per objective seed (one kernel call), write every run's row to
+    ``root``'s dataset (job = the trial), and return its score."""
+    from aofstsm.engine import simulate_batch
+
+    seeds = objective_mod.seeds_of(obj, config.seed)
+    configs = [config.replace(seed=s) for s in seeds]
+    batch = simulate_batch(configs, threads=threads)
+    if root is not None:
+        writer = dataset.DatasetWriter(root, metadata)
+        now = time.time()
+        for c, r in zip(configs, batch, strict=True):
+            ov = [*overrides, f"seed={c.seed}"] if obj.seeds is not None else list(overrides)
+            writer.add(dataset.Record(job, dataset.run_id(c), ov, c, r, None, now))
+        writer.close()
+    return objective_mod.score([r.summary() for r in batch], obj, config.T)
+
+
+def expand_seeds(jobs, objectives):
+    """Jobs of a launcher batch → run jobs: a job whose objective has ``seeds`` becomes one job
+    per seed (same job number, ``key = (num, seed)``, overrides + ``seed=<s>``)."""
+    out = []
+    for job, obj in zip(jobs, objectives, strict=True):
+        if job.config is None or obj is None or not obj.active or obj.seeds is None:
+            out.append(job)
+            continue
+        for s in obj.seeds:
+            out.append(
+                dataclasses.replace(
+                    job,
+                    overrides=[*job.overrides, f"seed={s}"],
+                    config=job.config.replace(seed=int(s)),
+                    key=(job.num, int(s)),
+                )
+            )
+    return out
+
+
+def job_return(job, obj: ObjectiveConfig | None, rows: Mapping):
+    """A launcher job's return value: its score when the objective is active (the invalid
+    score for a refused job), else its summary row as before."""
+    if obj is None or not obj.active:
+        return rows.get(job.num)
+    if job.config is None:
+        return objective_mod.invalid_score(obj)
+    keys = [job.num] if obj.seeds is None else [(job.num, int(s)) for s in obj.seeds]
+    found = [rows[k] for k in keys if k in rows and rows[k].get("status") != "skipped"]
+    if not found:  # every run already written (resume): nothing new to score
+        return None
+    return objective_mod.score(found, obj, job.config.T)
+
+
+# --------------------------------------------------------------------------------------------
+# Search spaces
+# --------------------------------------------------------------------------------------------
+
+
+def distribution(spec):
+    """An Optuna distribution from a compact spec: ``(low, high)`` (float), ``(low, high,
+    "log")``, ``(low, high, "int")``, a list (categorical) or an Optuna distribution."""
+    import optuna.distributions as d
+
+    if isinstance(spec, d.BaseDistribution):
+        return spec
+    if isinstance(spec, list):
+        return d.CategoricalDistribution(spec)
+    if isinstance(spec, tuple) and len(spec) in (2, 3):
+        low, high, *kind = spec
+        kind = kind[0] if kind else "float"
+        if kind == "log":
+            return d.LogUniformDistribution(float(low), float(high))
+        if kind == "int":
+            return d.IntUniformDistribution(int(low), int(high))
+        if kind == "float":
+            return d.UniformDistribution(float(low), float(high))
+    raise ConfigError(
+        "space",
+        spec,
+        "(low, high), (low, high, 'log'|'int'), a list of choices, or an optuna distribution",
+    )
+
+
+def apply_params(base: RunConfig, params: Mapping) -> RunConfig:
+    """``base`` with dotted-key values set; ``key[i]`` sets joint i of a per-joint field."""
+    changes: dict = {}
+    for key, value in params.items():
+        m = _INDEXED.match(key)
+        if m is None:
+            changes[key] = value
+            continue
+        name, i = m["key"], int(m["index"])
+        if name not in changes:
+            current = base
+            for part in name.split("."):
+                current = getattr(current, part)
+            n = base.n_joints
+            changes[name] = (
+                [float(current)] * n if np.isscalar(current) else [float(v) for v in current]
+            )
+        changes[name][i] = value
+    return base.replace(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in changes.items()})
+
+
+def make_sampler(sampler, seed: int | None, multi: bool):
+    """An Optuna sampler: a name (``tpe``, ``cmaes``, ``random``, ``nsga2``) or an instance."""
+    import optuna
+
+    if not isinstance(sampler, str):
+        return sampler
+    if sampler == "tpe":
+        return optuna.samplers.TPESampler(seed=seed)
+    if sampler == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed)
+    if sampler == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if sampler == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed)
+    raise ConfigError("sampler", sampler, "tpe, cmaes, random, nsga2 or an optuna sampler")
+
+
+# --------------------------------------------------------------------------------------------
+# The Python API
+# --------------------------------------------------------------------------------------------
+
+
+def tune(
+    base_config: RunConfig | None,
+    space: Mapping,
+    objective="rmse_after",
+    n_trials: int = 100,
+    *,
+    batch_size: int = 64,
+    sampler="tpe",
+    seed: int | None = 0,
+    storage: str | None = None,
+    study_name: str | None = None,
+    threads: int | None = None,
+    root=None,
+):
+    """Tune ``space`` of ``base_config`` on ``objective``: Optuna ask/tell in batches, one
+    :func:`aofstsm.simulate_batch` call per batch (times the objective's seeds).
+
+    Parameters
+    ----------
+    base_config : RunConfig or None
+        The fixed part (None: the paper defaults). Runs keep no time series.
+    space : mapping
+        Dotted key (``controller.k1``, ``controller.N[1]`` for joint 2) → spec, see
+        :func:`distribution`.
+    objective : str, list, dict or ObjectiveConfig
+        A metric name, a list (multi-objective), or an ``objective`` block
+        (:mod:`aofstsm.objective`: direction, seeds, aggregate, torque_limit, penalty).
+    n_trials, batch_size : int
+        Trials in all, and per kernel call (the last batch may be smaller).
+    sampler : str or optuna sampler
+        ``tpe`` (default), ``cmaes``, ``random``, ``nsga2``; seeded with ``seed``.
+    storage, study_name : str, optional
+        Optuna storage (``sqlite:///study.db``): an existing study of that name is resumed.
+    root : path-like, optional
+        Also write every run's row to this results dataset (job = trial number).
+
+    Returns
+    -------
+    (study, trials) : the Optuna study and a DataFrame with one row per run: a sweep summary's
+        columns (``job`` is the trial number) plus ``trial`` and ``value`` (``value_0``, … for
+        several metrics). ``trials.attrs["timing"]``: seconds in the sampler (ask, suggest,
+        tell), in kernel calls, and in all.
+    """
+    import optuna
+
+    from aofstsm.engine import simulate_batch
+
+    if isinstance(objective, (str, list, tuple)):
+        objective = {"metric": objective if isinstance(objective, str) else list(objective)}
+    obj = objective_mod.from_app(objective)
+    if not obj.active:
+        raise ConfigError("objective.metric", None, "a metric name (tune needs an objective)")
+    if int(n_trials) < 1 or int(batch_size) < 1:
+        raise ConfigError("n_trials/batch_size", (n_trials, batch_size), "both >= 1")
+    base = validate(base_config or RunConfig())
+    base = base.replace(**{"output.timeseries": False})
+    dists = {k: distribution(v) for k, v in space.items()}
+    study = optuna.create_study(
+        directions=obj.directions,
+        sampler=make_sampler(sampler, seed, obj.multi),
+        storage=storage,
+        study_name=study_name,
+        load_if_exists=storage is not None,
+    )
+    start = time.perf_counter()
+    t_sampler = t_kernel = 0.0
+    records: list[dataset.Record] = []
+    writer = dataset.DatasetWriter(root) if root is not None else None
+    done = 0
+    while done < n_trials:
+        size = min(int(batch_size), n_trials - done)
+        t0 = time.perf_counter()
+        trials = [study.ask(dists) for _ in range(size)]
+        t_sampler += time.perf_counter() - t0
+        runs: list[tuple[int, RunConfig, list[str]]] = []  # (trial index, config, overrides)
+        errors: dict[int, str] = {}
+        for i, trial in enumerate(trials):
+            overrides = [f"{k}={v}" for k, v in trial.params.items()]
+            try:
+                config = validate(apply_params(base, trial.params))
+            except ConfigError as err:
+                errors[i] = str(err)
+                records.append(
+                    dataset.Record(
+                        trial.number,
+                        dataset.invalid_run_id(overrides),
+                        overrides,
+                        None,
+                        None,
+                        str(err),
+                        time.time(),
+                    )
+                )
+                continue
+            for s in objective_mod.seeds_of(obj, config.seed):
+                c = config.replace(seed=s)
+                ov = overrides + ([f"seed={s}"] if obj.seeds is not None else [])
+                runs.append((i, c, ov))
+        t0 = time.perf_counter()
+        batch = simulate_batch([c for _, c, _ in runs], threads=threads) if runs else []
+        t_kernel += time.perf_counter() - t0
+        now = time.time()
+        rows: dict[int, list[dict]] = {}
+        for (i, c, ov), r in zip(runs, batch, strict=True):
+            rows.setdefault(i, []).append(r.summary())
+            records.append(dataset.Record(trials[i].number, dataset.run_id(c), ov, c, r, None, now))
+        t0 = time.perf_counter()
+        for i, trial in enumerate(trials):
+            if i in errors:
+                value = objective_mod.invalid_score(obj)
+            else:
+                value = objective_mod.score(rows[i], obj, base.T)
+            study.tell(trial, value)
+        t_sampler += time.perf_counter() - t0
+        if writer is not None:
+            for rec in records[-(len(runs) + len(errors)) :]:
+                writer.add(rec)
+        done += size
+    if writer is not None:
+        writer.close()
+    frame = trials_frame(records, study, obj)
+    frame.attrs["timing"] = {
+        "sampler_s": t_sampler,
+        "kernel_s": t_kernel,
+        "total_s": time.perf_counter() - start,
+        "trials": int(n_trials),
+        "runs": sum(1 for r in records if r.result is not None),
+    }
+    return study, frame
+
+
+def trials_frame(records: Sequence[dataset.Record], study, obj: ObjectiveConfig):
+    """A sweep summary's columns for ``records`` plus ``trial`` and the trial's ``value``(s)."""
+    frame = dataset.summary_table(list(records)).to_pandas()
+    frame.insert(1, "trial", frame["job"].astype("int64"))
+    by_number = {t.number: t for t in study.trials}
+    names = ["value"] if not obj.multi else [f"value_{i}" for i in range(len(obj.metrics))]
+    for k, name in enumerate(names):
+        frame[name] = [
+            (by_number[n].values[k] if by_number[n].values is not None else np.nan)
+            for n in frame["trial"]
+        ]
+    return frame
+
+
+# --------------------------------------------------------------------------------------------
+# Pareto fronts
+# --------------------------------------------------------------------------------------------
+
+
+def pareto_mask(values: np.ndarray, directions: Sequence[str]) -> np.ndarray:
+    """Non-dominated rows of ``values`` (n, m) for the given directions; non-finite rows never
+    belong to the front."""
+    v = np.asarray(values, dtype=float).copy()
+    for j, d in enumerate(directions):
+        if d == "maximize":
+            v[:, j] = -v[:, j]
+    finite = np.all(np.isfinite(v), axis=1)
+    mask = np.zeros(len(v), dtype=bool)
+    for i in np.flatnonzero(finite):
+        others = v[finite]
+        dominated = np.any(np.all(others <= v[i], axis=1) & np.any(others < v[i], axis=1))
+        mask[i] = not dominated
+    return mask
+
+
+def write_pareto(
+    frame,
+    metrics: Sequence[str],
+    directions: Sequence[str],
+    out_dir,
+    *,
+    name: str = "pareto",
+    label: str = "",
+    penalty: float | None = None,
+):
+    """The Pareto front of ``frame``'s feasible rows (``status`` ok, scores below the penalty)
+    over ``metrics``: ``<out_dir>/<name>.parquet`` (every row, with ``pareto``) and
+    ``<name>.png``. Returns the written paths and the front."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pyarrow as pa
+
+    out_dir = Path(out_dir)
+    frame = frame.copy()
+    ok = frame["status"].eq("ok").to_numpy()
+    values = frame[list(metrics)].to_numpy(dtype=float)
+    if penalty is not None:
+        ok &= np.all(np.abs(values) < penalty, axis=1)
+    values[~ok] = np.nan
+    frame["pareto"] = pareto_mask(values, directions)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    paths = [dataset.write_part(table, out_dir, f"{name}.parquet")]
+    front = frame[frame["pareto"]].sort_values(list(metrics)[0])
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.scatter(values[:, 0], values[:, 1], s=8, c="0.7", label="trials (feasible)")
+    ax.plot(front[metrics[0]], front[metrics[1]], "o-", c="C3", ms=4, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(metrics[0])
+    ax.set_ylabel(metrics[1])
+    ax.set_title(label or f"{metrics[0]} vs {metrics[1]}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    png = out_dir / f"{name}.png"
+    tmp = png.with_name(f".{png.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(png)
+    paths.append(png)
+    return paths, front
