@@ -355,8 +355,8 @@ def write_pareto(
 
     out_dir = Path(out_dir)
     frame = frame.copy()
-    ok = frame["status"].eq("ok").to_numpy()
-    values = frame[list(metrics)].to_numpy(dtype=float)
+    ok = frame["status"].eq("ok").to_numpy().copy()
+    values = frame[list(metrics)].to_numpy(dtype=float).copy()
     if penalty is not None:
         ok &= np.all(np.abs(values) < penalty, axis=1)
     values[~ok] = np.nan

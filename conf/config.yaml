@@ -13,8 +13,11 @@ defaults:
   - output: full
   - _self_
   - experiment: null   # presets in conf/experiment/ come last so they can set anything
+  # The sweeper: hparams_search/none picks hydra/sweeper=batch (Hydra's basic sweeper; leaves
+  # composing each job to the batch launcher); a tuning preset (conf/hparams_search/) picks an
+  # Optuna sweeper instead (an override here, in the primary config, would beat the preset's).
+  - hparams_search: none
   - override hydra/launcher: batch   # --multirun runs batches of the kernel (hydra/launcher=basic: one job at a time)
-  - override hydra/sweeper: batch    # Hydra's basic sweeper; leaves composing each job to the batch launcher
 
 metrics:
   transient: 1.0       # metrics "after" use t >= transient [s]
