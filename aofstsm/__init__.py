@@ -1,7 +1,8 @@
 """aofstsm: a Numba-accelerated batch engine for fractional-order super-twisting SMC.
 
-Public API: :func:`simulate`, :func:`simulate_batch`, the typed :class:`RunConfig` tree, and
-array-level helpers for the parts (GL operators, the differentiator, the plant's terms).
+Public API: :func:`simulate`, :func:`simulate_batch`, :func:`tune` (gain tuning), the typed
+:class:`RunConfig` tree, and array-level helpers for the parts (GL operators, the differentiator,
+the plant's terms).
 """
 
 from aofstsm.config import (
@@ -28,6 +29,16 @@ from aofstsm.trajectories import desired_trajectory
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name):
+    # aofstsm.tune (aofstsm/tuning.py) imports Optuna only when asked for (the [tune] extra)
+    if name == "tune":
+        from aofstsm.tuning import tune
+
+        return tune
+    raise AttributeError(f"module 'aofstsm' has no attribute {name!r}")
+
+
 __all__ = [
     "METRIC_NAMES",
     "BatchResult",
@@ -53,6 +64,7 @@ __all__ = [
     "mass_matrix",
     "simulate",
     "simulate_batch",
+    "tune",
     "validate",
     "window_truncation_error",
 ]

@@ -1,0 +1,323 @@
+"""Tuning: the objective's scores, Hydra's Optuna sweeper with both launchers, aofstsm.tune.
+
+The CLI tests run real ``--multirun`` subprocesses (as tests/test_sweep.py does) with short runs
+(T = 1.5 s, metrics after 0.5 s) so that every metric is finite.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+import aofstsm
+from aofstsm import objective as ob
+from aofstsm.config import ConfigError
+from aofstsm.results import load
+
+optuna = pytest.importorskip("optuna")
+pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+
+SHORT = ["T=1.5", "metrics.transient=0.5", "output=summary", "memory=soe"]
+P = 1.0e6
+
+
+def cli(*args, timeout=600):
+    proc = subprocess.run(
+        [sys.executable, "-m", "aofstsm", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc
+
+
+def optuna_sweep(sweep_dir, *args, sweeper="optuna", n_trials=4, n_jobs=2):
+    return cli(
+        "--multirun",
+        f"hydra/sweeper={sweeper}",
+        f"hydra.sweeper.n_trials={n_trials}",
+        f"hydra.sweeper.n_jobs={n_jobs}",
+        "hydra.sweeper.sampler.seed=7",
+        f"hydra.sweep.dir={sweep_dir}",
+        *SHORT,
+        *args,
+    )
+
+
+def results_yaml(sweep_dir):
+    return yaml.safe_load((sweep_dir / "optimization_results.yaml").read_text())
+
+
+# ----------------------------------------------------------------------------------------------
+# Scores (no kernel)
+# ----------------------------------------------------------------------------------------------
+
+
+def test_scores_and_penalty_bands():
+    obj = ob.from_app({"torque_limit": 100.0})
+    ok = {"status": "ok", "t_stop": 10.0, "rmse_after": 0.01, "peak_torque": 50.0}
+    assert ob.score([ok], obj, 10.0) == 0.01
+    over = {**ok, "peak_torque": 150.0}
+    assert ob.score([over], obj, 10.0) == pytest.approx(1.5 * P)
+    assert ob.score([{**ok, "peak_torque": 1e9}], obj, 10.0) == pytest.approx(2 * P)
+    late = ob.score([{"status": "diverged", "t_stop": 9.0}], obj, 10.0)
+    early = ob.score([{"status": "diverged", "t_stop": 1.0}], obj, 10.0)
+    assert 2 * P < late < early <= 3 * P
+    assert ob.score([{**ok, "rmse_after": math.nan}], obj, 10.0) == 2 * P
+    assert ob.invalid_score(obj) == 3 * P
+    maxi = ob.from_app({"metric": "rmse_after", "direction": "maximize"})
+    assert ob.invalid_score(maxi) == -3 * P
+
+
+def test_robust_multi_and_per_joint_scores():
+    rows = [
+        {"status": "ok", "rmse_after": a, "rmse_after_j2": 2 * a, "chattering": 10 * a}
+        for a in (1.0, 2.0, 3.0)
+    ]
+    mean = ob.from_app({"seeds": [0, 1, 2]})
+    assert ob.score(rows, mean, 1.0) == pytest.approx(2.0)
+    robust = ob.from_app({"seeds": [0, 1, 2], "aggregate": "mean_std", "k": 2.0})
+    assert ob.score(rows, robust, 1.0) == pytest.approx(2.0 + 2.0 * np.std([1.0, 2.0, 3.0]))
+    joint = ob.from_app({"metric": "rmse_after_j2"})
+    assert ob.score(rows[:1], joint, 1.0) == 2.0
+    multi = ob.from_app({"metric": ["rmse_after", "chattering"]})
+    assert ob.score(rows[:1], multi, 1.0) == [1.0, 10.0]
+
+
+@pytest.mark.parametrize(
+    "block, key",
+    [
+        ({"metric": "rmse_afterr"}, "objective.metric"),
+        ({"metric": "rmse_after_j0"}, "objective.metric"),
+        ({"direction": "down"}, "objective.direction"),
+        ({"metric": ["rmse", "iae"], "direction": ["minimize"]}, "objective.direction"),
+        ({"seeds": []}, "objective.seeds"),
+        ({"seeds": [1, 1]}, "objective.seeds"),
+        ({"aggregate": "median"}, "objective.aggregate"),
+        ({"torque_limit": -1.0}, "objective.torque_limit"),
+        ({"penalty": 0.0}, "objective.penalty"),
+        ({"bogus": 1}, "objective.bogus"),
+    ],
+)
+def test_bad_objective_names_the_key(block, key):
+    with pytest.raises(ConfigError) as err:
+        ob.from_app(block)
+    assert err.value.field == key
+
+
+def test_bad_objective_on_the_command_line_exits_2_naming_the_key():
+    proc = subprocess.run(
+        [sys.executable, "-m", "aofstsm", "objective.metric=rmse_afterr", "T=0.1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 2
+    assert "objective.metric" in proc.stderr
+
+
+def test_pareto_mask():
+    from aofstsm.tuning import pareto_mask
+
+    v = np.array([[1, 5], [2, 2], [3, 3], [5, 1], [np.nan, 0], [1, 5]], dtype=float)
+    assert pareto_mask(v, ["minimize", "minimize"]).tolist() == [
+        True, True, False, True, False, True,
+    ]
+    assert pareto_mask(v, ["minimize", "maximize"]).tolist() == [
+        True, False, False, False, False, True,
+    ]
+
+
+# ----------------------------------------------------------------------------------------------
+# Hydra's Optuna sweeper, both launchers
+# ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("launcher", ["batch", "basic"])
+def test_optuna_sweeper_gets_floats_from_both_launchers(tmp_path, launcher):
+    proc = optuna_sweep(
+        tmp_path, f"hydra/launcher={launcher}", "controller.k1=interval(1,50)", n_trials=4
+    )
+    df = load(tmp_path).sort_values("job")
+    assert df["job"].tolist() == [0, 1, 2, 3]
+    assert (df["status"] == "ok").all()
+    best = results_yaml(tmp_path)
+    assert best["best_value"] == pytest.approx(df["rmse_after"].min())
+    k1 = df.loc[df["rmse_after"].idxmin(), "controller.k1"]
+    assert best["best_params"]["controller.k1"] == pytest.approx(k1)
+    if launcher == "batch":  # each batch of n_jobs = 2 trials is one kernel call
+        calls = [line for line in proc.stdout.splitlines() if "kernel calls" in line]
+        assert len(calls) == 2 and all("2 runs" in c and "1 kernel calls" in c for c in calls)
+
+
+@pytest.mark.parametrize("launcher", ["batch", "basic"])
+def test_invalid_and_diverged_trials_score_penalties_and_the_study_goes_on(tmp_path, launcher):
+    # beta = 1.5 is refused by validation; divergence_bound = 0.05 < |q0| diverges at once.
+    optuna_sweep(
+        tmp_path,
+        f"hydra/launcher={launcher}",
+        "controller.beta=choice(0.5,1.5)",
+        "metrics.divergence_bound=choice(0.05,100.0)",
+        n_trials=8,
+        n_jobs=4,
+    )
+    df = load(tmp_path)
+    assert len(df) == 8
+    study_values = {}
+    for _, row in df.iterrows():
+        if row["status"] == "invalid":
+            study_values[row["job"]] = 3 * P
+        elif row["status"] == "diverged":
+            study_values[row["job"]] = P * (3 - row["t_stop"] / 1.5)
+        else:
+            study_values[row["job"]] = row["rmse_after"]
+    assert set(df["status"]) >= {"invalid", "ok"}
+    best = results_yaml(tmp_path)
+    assert best["best_value"] == pytest.approx(min(study_values.values()))
+
+
+def test_sqlite_storage_resumes_the_study_with_trial_numbers(tmp_path):
+    db = tmp_path / "study.db"
+    args = [
+        "controller.k1=interval(1,50)",
+        f"hydra.sweeper.storage=sqlite:///{db}",
+        "hydra.sweeper.study_name=resume_me",
+    ]
+    optuna_sweep(tmp_path / "sweep", *args, sweeper="aofstsm_optuna", n_trials=2)
+    proc = optuna_sweep(tmp_path / "sweep", *args, sweeper="aofstsm_optuna", n_trials=3)
+    assert "trials from #2" in proc.stdout + proc.stderr
+    study = optuna.load_study(study_name="resume_me", storage=f"sqlite:///{db}")
+    assert [t.number for t in study.trials] == [0, 1, 2, 3, 4]
+    df = load(tmp_path / "sweep").set_index("job").sort_index()
+    assert df.index.tolist() == [0, 1, 2, 3, 4]  # job = trial number, no reuse on resume
+    for t in study.trials:
+        assert df.loc[t.number, "controller.k1"] == pytest.approx(t.params["controller.k1"])
+        assert df.loc[t.number, "rmse_after"] == pytest.approx(t.value)
+
+
+def test_robust_trial_runs_its_seeds_in_one_kernel_call(tmp_path):
+    proc = optuna_sweep(
+        tmp_path,
+        "controller.k1=interval(1,50)",
+        "noise=paper",
+        "objective.seeds=[3,4,5]",
+        "objective.aggregate=mean_std",
+        "objective.k=2.0",
+        n_trials=2,
+        n_jobs=2,
+    )
+    assert "6 runs" in proc.stdout and "1 kernel calls" in proc.stdout
+    df = load(tmp_path)
+    assert len(df) == 6
+    values = []
+    for _job, group in df.groupby("job"):
+        assert sorted(group["seed"]) == [3, 4, 5]
+        r = group["rmse_after"].to_numpy()
+        assert np.ptp(r) > 0  # the noise differs per seed
+        values.append(r.mean() + 2.0 * r.std())
+    assert results_yaml(tmp_path)["best_value"] == pytest.approx(min(values))
+
+
+def test_pareto_preset_writes_the_front(tmp_path):
+    cli(
+        "hparams_search=pareto",
+        "hydra.sweeper.n_trials=6",
+        "hydra.sweeper.n_jobs=3",
+        f"hydra.sweep.dir={tmp_path}",
+        *SHORT,
+    )
+    import pandas as pd
+
+    front = pd.read_parquet(tmp_path / "pareto.parquet")
+    assert (tmp_path / "pareto.png").stat().st_size > 0
+    assert len(front) == 6 and front["pareto"].any()
+    v = front[["rmse_after", "chattering"]].to_numpy()
+    for i in np.flatnonzero(front["pareto"]):
+        assert not np.any(np.all(v <= v[i], axis=1) & np.any(v < v[i], axis=1))
+    assert len(results_yaml(tmp_path)["solutions"]) == int(front["pareto"].sum())
+
+
+@pytest.mark.parametrize("preset", ["aofstsm_sf", "aofstsm_of"])
+def test_gain_presets_compose_with_per_joint_N(preset):
+    proc = cli(f"hparams_search={preset}", "--cfg", "hydra")
+    cfg = yaml.safe_load(proc.stdout)
+    params = cfg["hydra"]["sweeper"]["params"]
+    keys = {"search.N1", "search.N2", "controller.k1", "controller.k2", "controller.k1_bar",
+            "controller.k2_bar", "controller.beta", "controller.nu"}
+    assert keys <= set(params)
+    assert ("observer.L" in params) == (preset == "aofstsm_of")
+    job = yaml.safe_load(cli(f"hparams_search={preset}", "--cfg", "job", "--resolve").stdout)
+    assert job["controller"]["N"] == [0.1, 0.1]
+    assert job["observer"]["feedback"] == ("output" if preset == "aofstsm_of" else "state")
+
+
+# ----------------------------------------------------------------------------------------------
+# aofstsm.tune
+# ----------------------------------------------------------------------------------------------
+
+
+def _base():
+    return aofstsm.RunConfig().replace(
+        **{"T": 1.5, "metrics.transient": 0.5, "memory.kind": "soe"}
+    )
+
+
+def test_tune_one_kernel_call_per_batch_and_sweep_columns(monkeypatch, compiled, tmp_path):
+    from aofstsm import engine
+
+    calls = []
+    real = engine.simulate_batch
+
+    def counting(configs, threads=None):
+        calls.append(len(configs))
+        return real(configs, threads=threads)
+
+    monkeypatch.setattr(engine, "simulate_batch", counting)
+    space = {"controller.k1": (1.0, 50.0, "log"), "controller.N[1]": (0.05, 5.0)}
+    study, df = aofstsm.tune(_base(), space, "rmse_after", n_trials=7, batch_size=3, seed=1,
+                             root=tmp_path)
+    assert calls == [3, 3, 1]
+    assert len(study.trials) == 7 and df["trial"].tolist() == list(range(7))
+    sweep_cols = set(load(tmp_path).columns)
+    assert sweep_cols <= set(df.columns)
+    assert np.allclose(df["value"], df["rmse_after"])
+    assert np.allclose(df["controller.N[1]"], [t.params["controller.N[1]"] for t in study.trials])
+    assert (df["controller.N[0]"] == 0.1).all()  # the other joint keeps the base value
+    assert study.best_value == pytest.approx(df["rmse_after"].min())
+    # each row reproduces with simulate
+    row = df.iloc[int(np.argmin(df["value"]))]
+    again = aofstsm.simulate(_base().replace(**{
+        "controller.k1": row["controller.k1"],
+        "controller.N": (0.1, row["controller.N[1]"]),
+        "output.timeseries": False,
+    }))
+    assert again.metric("rmse_after") == pytest.approx(row["rmse_after"], rel=1e-12)
+    timing = df.attrs["timing"]
+    assert timing["runs"] == 7 and timing["sampler_s"] > 0 and timing["kernel_s"] > 0
+
+
+def test_tune_robust_seeds_invalid_trials_and_resume(compiled, tmp_path):
+    base = _base().replace(**{"noise.power": 4e-8})
+    obj = {"metric": "rmse_after", "seeds": [0, 1], "aggregate": "mean"}
+    storage = f"sqlite:///{tmp_path / 't.db'}"
+    space = {"controller.beta": (0.5, 1.5)}  # beta >= 1 is refused: the invalid score
+    study, df = aofstsm.tune(base, space, obj, n_trials=6, batch_size=6, seed=3,
+                             storage=storage, study_name="r")
+    for trial in study.trials:
+        rows = df[df["trial"] == trial.number]
+        if trial.params["controller.beta"] >= 1.0:
+            assert rows["status"].tolist() == ["invalid"] and trial.value == 3 * P
+        else:
+            assert sorted(rows["seed"]) == [0, 1]
+            assert trial.value == pytest.approx(rows["rmse_after"].mean())
+    study2, df2 = aofstsm.tune(base, space, obj, n_trials=2, batch_size=2, seed=4,
+                               storage=storage, study_name="r")
+    assert len(study2.trials) == 8 and sorted(set(df2["trial"])) == [6, 7]
