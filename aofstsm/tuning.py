@@ -225,6 +225,17 @@ def tune(
     base = validate(base_config or RunConfig())
     base = base.replace(**{"output.timeseries": False})
     dists = {k: distribution(v) for k, v in space.items()}
+    verbosity = optuna.logging.get_verbosity()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # no line per trial
+    try:
+        return _tune(optuna, simulate_batch, base, dists, obj, int(n_trials), int(batch_size),
+                     sampler, seed, storage, study_name, threads, root)
+    finally:
+        optuna.logging.set_verbosity(verbosity)
+
+
+def _tune(optuna, simulate_batch, base, dists, obj, n_trials, batch_size, sampler, seed,
+          storage, study_name, threads, root):
     study = optuna.create_study(
         directions=obj.directions,
         sampler=make_sampler(sampler, seed, obj.multi),
@@ -367,8 +378,11 @@ def write_pareto(
     fig, ax = plt.subplots(figsize=(5.5, 4))
     ax.scatter(values[:, 0], values[:, 1], s=8, c="0.7", label="trials (feasible)")
     ax.plot(front[metrics[0]], front[metrics[1]], "o-", c="C3", ms=4, label="Pareto front")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    if len(front) and np.all(values[ok] > 0):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    elif not len(front):
+        ax.text(0.5, 0.5, "no feasible trial", ha="center", transform=ax.transAxes)
     ax.set_xlabel(metrics[0])
     ax.set_ylabel(metrics[1])
     ax.set_title(label or f"{metrics[0]} vs {metrics[1]}")

@@ -113,6 +113,10 @@ def run_study(
     """
     output_dir = Path(output_dir)
     settings = study_settings(name, overrides)
+    if settings.get("kind") == "tuned_comparison":  # tunes, then compares (aofstsm.comparison)
+        from aofstsm import comparison
+
+        return comparison.run(name, settings, overrides, output_dir, log)
     if settings.get("include"):
         start = time.perf_counter()
         children = [

@@ -1,0 +1,28 @@
+"""The fair comparison study (conf/experiment/tuned_comparison.yaml, aofstsm/comparison.py).
+
+    python experiments/tuned_comparison.py [--out DIR] [hydra overrides]
+
+Tunes AOFSTSM, OFSTSM and FONFTSM (SF/OF x no noise/paper noise) with the same budget, re-runs
+printed and tuned gains on held-out seeds, checks the paper's claims under both, draws each
+controller's Pareto front, and writes everything (Parquet, PNG, REPORT.md) into
+``experiments/results/tuned_comparison/``; then regenerates ``experiments/TUNED.md`` from that
+report. With ``--out`` nothing committed is touched.
+"""
+
+import sys
+from pathlib import Path
+
+from aofstsm.study.runner import main
+
+HERE = Path(__file__).resolve().parent
+
+if __name__ == "__main__":
+    argv = sys.argv[1:]
+    publish = not any(a == "--out" or a.startswith("--out=") for a in argv)
+    main("tuned_comparison", argv, default_output=HERE / "results" / "tuned_comparison")
+    if publish:
+        report = (HERE / "results" / "tuned_comparison" / "REPORT.md").read_text()
+        # Figures are linked relative to results/tuned_comparison/; TUNED.md sits two up.
+        link = "](results/tuned_comparison/pareto/"
+        (HERE / "TUNED.md").write_text(report.replace("](pareto/", link))
+        print(f"wrote {HERE / 'TUNED.md'}")
