@@ -321,3 +321,52 @@ def test_tune_robust_seeds_invalid_trials_and_resume(compiled, tmp_path):
     study2, df2 = aofstsm.tune(base, space, obj, n_trials=2, batch_size=2, seed=4,
                                storage=storage, study_name="r")
     assert len(study2.trials) == 8 and sorted(set(df2["trial"])) == [6, 7]
+
+
+# ----------------------------------------------------------------------------------------------
+# The comparison study
+# ----------------------------------------------------------------------------------------------
+
+
+def test_tuned_comparison_study_small(compiled, tmp_path):
+    import json
+
+    import pandas as pd
+
+    from aofstsm.study import run_study
+
+    overrides = [
+        "study.controllers=[aofstsm,fonftsm]", "study.feedback=[state]", "study.noise=[none]",
+        "study.n_trials=6", "study.batch_size=3", "study.heldout_seeds=[1,2]",
+        "study.pareto.n_trials=6", "study.pareto.cases=[[state,none]]",
+        "T=1.5", "metrics.transient=0.5",
+    ]
+    outcome = run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
+    table = pd.read_parquet(tmp_path / "tuned.parquet")
+    tuning = pd.read_parquet(tmp_path / "tuning.parquet")
+    assert set(table["gains"]) == {"printed", "tuned"} and len(table) == 4
+    assert (table["runs"] == 2).all()
+    held = load(tmp_path / "heldout")
+    # the table's means are the held-out rows' means (noise-free: every seed the same)
+    for _, row in table.iterrows():
+        ok = held[(held["controller.kind"] == row["controller"]) & (held["status"] == "ok")]
+        if row["gains"] == "printed":
+            ok = ok[ok["controller.k1"] == 20.0]
+        else:
+            ok = ok[ok["controller.k1"] != 20.0]
+        if len(ok):
+            assert row["rmse_after"] == pytest.approx(ok["rmse_after"].mean())
+    # the tuned gains reproduce the best trial's score
+    for _, t in tuning.iterrows():
+        row = table[(table["case"] == t["case"]) & (table["gains"] == "tuned")].iloc[0]
+        if t["best_value"] < 1e6:
+            assert row["rmse_after"] == pytest.approx(t["best_value"], rel=1e-9)
+        assert json.loads(t["params"])
+    claims = pd.read_parquet(tmp_path / "claims.parquet")
+    assert set(claims["claim"]) == {1, 2} and set(claims["gains"]) == {"printed", "tuned"}
+    report = (tmp_path / "REPORT.md").read_text()
+    assert "printed gains | tuned gains" in report and "6 trials per case" in report
+    for case in ("aofstsm_SF_none", "fonftsm_SF_none"):
+        assert (tmp_path / "pareto" / f"{case}.png").exists()
+        assert pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")["pareto"].dtype == bool
+    assert len(outcome.table) == 4
