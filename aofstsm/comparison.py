@@ -228,6 +228,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         "heldout_s": heldout_wall, "pareto_s": pareto_wall, "cases": len(cases),
         "pareto": p_set, "controllers": list(settings["controllers"]),
         "feedback": list(settings["feedback"]), "noise": list(settings["noise"]),
+        "command_line": " ".join(["python experiments/tuned_comparison.py", *overrides]),
     }
     files = [
         write_parquet(pd.DataFrame(tuned_rows), out / "tuning.parquet", meta),
@@ -236,8 +237,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         write_parquet(claims, out / "claims.parquet", meta),
         write_parquet(pd.DataFrame(pareto_rows), out / "pareto.parquet", meta),
     ]
-    command = " ".join(["python experiments/tuned_comparison.py", *overrides])
-    files.append(write_text(report(out, command), out / "REPORT.md"))
+    files.append(write_text(report(out), out / "REPORT.md"))
     log(f"{name}: {len(cases)} cases x {n_trials} trials, held-out {len(heldout)} seeds; "
         f"{wall:.1f} s -> {out}")
     return StudyOutcome(name, table, files)
@@ -329,8 +329,42 @@ def _pm(row, col, digits=3):
     return f"{m:.{digits}g} ± {s:.2g}"
 
 
-def report(out, command: str) -> str:
-    """``REPORT.md`` of a finished comparison from its Parquet files."""
+def _dominated_share(a: np.ndarray, b: np.ndarray) -> float:
+    """Share of the points of front ``b`` that some point of front ``a`` dominates (minimise)."""
+    if not len(b):
+        return math.nan
+    if not len(a):
+        return 0.0
+    hit = [np.any(np.all(a <= p, axis=1) & np.any(a < p, axis=1)) for p in b]
+    return float(np.mean(hit))
+
+
+def front_lines(out: Path, pareto: pd.DataFrame) -> list[str]:
+    """What the fronts say about claims 2–3 beyond one tuned point: per setting, how much of
+    FONFTSM's front AOFSTSM's front dominates, and the reverse."""
+    lines = []
+    for setting in sorted({c.split("_", 1)[1] for c in pareto["case"]}):
+        fronts = {}
+        for controller in ("aofstsm", "fonftsm"):
+            path = out / "pareto" / f"{controller}_{setting}.parquet"
+            if path.exists():
+                f = pd.read_parquet(path)
+                fronts[controller] = f.loc[f["pareto"], ["rmse_after", "chattering"]].to_numpy()
+        if len(fronts) == 2:
+            a, f = fronts["aofstsm"], fronts["fonftsm"]
+            lines.append(
+                f"- {setting.replace('_', ', ')}: AOFSTSM's front dominates "
+                f"{100 * _dominated_share(a, f):.0f} % of FONFTSM's front points "
+                f"({len(f)}); FONFTSM's dominates {100 * _dominated_share(f, a):.0f} % of "
+                f"AOFSTSM's ({len(a)}). A claim of less chattering at equal tracking holds "
+                "along the trade-off where the first share is high and the second low."
+            )
+    return lines
+
+
+def report(out, command: str | None = None) -> str:
+    """``REPORT.md`` of a finished comparison from its Parquet files (``python
+    experiments/tuned_comparison.py --report-only`` rewrites it without rerunning)."""
     import pyarrow.parquet as pq
 
     out = Path(out)
@@ -345,7 +379,13 @@ def report(out, command: str) -> str:
              "n_trials", "batch_size", "sampler", "seed", "tuning_seeds", "heldout_seeds",
              "aggregate", "k", "objective", "wall_s", "tuning_s", "heldout_s", "pareto_s",
              "cases", "pareto", "controllers", "feedback", "noise")}
+    for key in ("controller", "feedback", "noise"):  # older runs kept only the table
+        m.setdefault(key + ("s" if key == "controller" else ""), list(dict.fromkeys(table[key])))
     versions = json.loads(meta.get("aofstsm.versions", "{}"))
+    if command is None and "aofstsm.command_line" in meta:
+        command = json.loads(meta["aofstsm.command_line"])
+    elif command is None:  # the process's own command line (provenance)
+        command = "python experiments/" + meta.get("aofstsm.command", "tuned_comparison.py")
     obj = m["objective"]
     lines = [
         "# Tuned comparison: every controller tuned with the same budget",
@@ -431,6 +471,7 @@ def report(out, command: str) -> str:
         for _, r in pareto.iterrows():
             lines.append(f"| {r['label']} | {r['trials']} | {r['front']} | "
                          f"{r['min_rmse_after']:.3g} | {r['min_chattering']:.3g} |")
-        lines += [""] + [f"![{r['case']}](pareto/{r['case']}.png)" for _, r in pareto.iterrows()]
+        lines += ["", *front_lines(out, pareto), ""]
+        lines += [f"![{r['case']}](pareto/{r['case']}.png)" for _, r in pareto.iterrows()]
     lines.append("")
     return "\n".join(lines)

@@ -1,6 +1,7 @@
 """The fair comparison study (conf/experiment/tuned_comparison.yaml, aofstsm/comparison.py).
 
     python experiments/tuned_comparison.py [--out DIR] [hydra overrides]
+    python experiments/tuned_comparison.py [--out DIR] --report-only   # REPORT.md from Parquet
 
 Tunes AOFSTSM, OFSTSM and FONFTSM (SF/OF x no noise/paper noise) with the same budget, re-runs
 printed and tuned gains on held-out seeds, checks the paper's claims under both, draws each
@@ -19,7 +20,16 @@ HERE = Path(__file__).resolve().parent
 if __name__ == "__main__":
     argv = sys.argv[1:]
     publish = not any(a == "--out" or a.startswith("--out=") for a in argv)
-    main("tuned_comparison", argv, default_output=HERE / "results" / "tuned_comparison")
+    if "--report-only" in argv:  # rewrite REPORT.md (and TUNED.md) from the Parquet files
+        from aofstsm.comparison import report
+        from aofstsm.study.runner import write_text
+
+        folder = HERE / "results" / "tuned_comparison"
+        if not publish:
+            folder = Path(argv[argv.index("--out") + 1])
+        write_text(report(folder), folder / "REPORT.md")
+    else:
+        main("tuned_comparison", argv, default_output=HERE / "results" / "tuned_comparison")
     if publish:
         report = (HERE / "results" / "tuned_comparison" / "REPORT.md").read_text()
         # Figures are linked relative to results/tuned_comparison/; TUNED.md sits two up.
