@@ -146,8 +146,10 @@ def apply_params(base: RunConfig, params: Mapping) -> RunConfig:
     return base.replace(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in changes.items()})
 
 
-def make_sampler(sampler, seed: int | None, multi: bool):
-    """An Optuna sampler: a name (``tpe``, ``cmaes``, ``random``, ``nsga2``) or an instance."""
+def make_sampler(sampler, seed: int | None, batch_size: int = 50):
+    """An Optuna sampler: a name (``tpe``, ``cmaes``, ``random``, ``nsga2``: one generation of
+    ``batch_size`` per batch) or an instance. For two or more metrics prefer ``nsga2``: optuna
+    2.10's multi-objective TPE costs time quadratic in the trials."""
     import optuna
 
     if not isinstance(sampler, str):
@@ -159,7 +161,7 @@ def make_sampler(sampler, seed: int | None, multi: bool):
     if sampler == "random":
         return optuna.samplers.RandomSampler(seed=seed)
     if sampler == "nsga2":
-        return optuna.samplers.NSGAIISampler(seed=seed)
+        return optuna.samplers.NSGAIISampler(seed=seed, population_size=max(2, batch_size))
     raise ConfigError("sampler", sampler, "tpe, cmaes, random, nsga2 or an optuna sampler")
 
 
@@ -238,7 +240,7 @@ def _tune(optuna, simulate_batch, base, dists, obj, n_trials, batch_size, sample
           storage, study_name, threads, root):
     study = optuna.create_study(
         directions=obj.directions,
-        sampler=make_sampler(sampler, seed, obj.multi),
+        sampler=make_sampler(sampler, seed, batch_size),
         storage=storage,
         study_name=study_name,
         load_if_exists=storage is not None,

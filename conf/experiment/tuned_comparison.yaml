@@ -32,9 +32,9 @@ study:
   aggregate: mean_std
   k: 1.0
   heldout_seeds: [100, 101, 102, 103, 104, 105, 106, 107, 108, 109]
-  pareto:                # per controller: RMSE after 1 s vs chattering (multi-objective TPE)
-    n_trials: 256
-    sampler: tpe
+  pareto:                # per controller: RMSE after 1 s vs chattering (NSGA-II, one
+    n_trials: 256        # generation of batch_size per kernel call)
+    sampler: nsga2
     cases: [[state, none], [output, paper]]
   # Each controller's own gains ([low, high] uniform, [low, high, log] log-uniform).
   # N per joint: joint 2's inertia is ~50x joint 1's (README).

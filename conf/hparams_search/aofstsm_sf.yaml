@@ -34,7 +34,6 @@ hydra:
     n_jobs: 64           # trials per batch = per kernel call
     sampler:            # TPE (the sweeper's default sampler)
       seed: 1234
-      n_startup_trials: 64
     params:
       search.N1: tag(log, interval(0.01, 20.0))
       search.N2: tag(log, interval(0.01, 20.0))
