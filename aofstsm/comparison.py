@@ -275,11 +275,14 @@ def claim_table(table: pd.DataFrame, beta_table: pd.DataFrame) -> pd.DataFrame:
         if len(b):
             best = {c: b[c].idxmin() for c in ("rmse_after", "rmse_after_j1", "rmse_after_j2")}
             holds = all(v == 0.99 for v in best.values()) and (b["status"] == "ok").all()
+            verdict = "holds" if holds else (
+                "holds only overall" if best["rmse_after"] == 0.99 else "does not hold")
             rows.append({"claim": 1, "gains": gains, "setting": "SF, no noise",
-                         "holds": bool(holds),
+                         "holds": bool(holds), "verdict": verdict,
                          "detail": "; ".join(f"β = {beta}: {b.loc[beta, 'rmse_after']:.3g}"
                                              for beta in b.index)
-                         + f" (best overall β = {best['rmse_after']})"})
+                         + f" (best β overall / joint 1 / joint 2: {best['rmse_after']} / "
+                         f"{best['rmse_after_j1']} / {best['rmse_after_j2']})"})
         t = table[table["gains"] == gains]
         for feedback in ("state", "output"):
             for noise, claim in (("none", 2), ("paper", 3)):
@@ -314,7 +317,14 @@ def claim_table(table: pd.DataFrame, beta_table: pd.DataFrame) -> pd.DataFrame:
                            if f["diverged"] else "")
                     ),
                 })
-    return pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if "verdict" not in frame:
+        frame["verdict"] = None
+    frame["verdict"] = [
+        v if isinstance(v, str) else ("holds" if h else "does not hold")
+        for v, h in zip(frame["verdict"], frame["holds"], strict=True)
+    ]
+    return frame
 
 
 # ----------------------------------------------------------------------------------------------
@@ -370,7 +380,7 @@ def report(out, command: str | None = None) -> str:
     out = Path(out)
     table = pd.read_parquet(out / "tuned.parquet")
     tuning = pd.read_parquet(out / "tuning.parquet")
-    claims = pd.read_parquet(out / "claims.parquet")
+    claims = claim_table(table, pd.read_parquet(out / "claim1_beta.parquet"))
     pareto = pd.read_parquet(out / "pareto.parquet")
     meta = {k.decode(): v.decode() for k, v in
             (pq.read_schema(out / "tuned.parquet").metadata or {}).items()}
@@ -422,9 +432,17 @@ def report(out, command: str | None = None) -> str:
     for (claim, setting), g in claims.groupby(["claim", "setting"], sort=False):
         cell = {}
         for _, r in g.iterrows():
-            cell[r["gains"]] = f"**{'holds' if r['holds'] else 'does not hold'}**: {r['detail']}"
+            cell[r["gains"]] = f"**{r['verdict']}**: {r['detail']}"
         lines.append(f"| {claim}. {names[claim]} | {setting} | {cell.get('printed', '–')} | "
                      f"{cell.get('tuned', '–')} |")
+    lines += [
+        "",
+        "Claims 2–3 under tuned gains are verdicts on the RMSE-optimal gains of each controller:"
+        " the objective does not weigh chattering (only the torque limit bounds the torque), "
+        "so a chattering term or limit in the objective would change them; the Pareto fronts "
+        "at the end show the whole trade-off, and for which settings one controller's front "
+        "dominates the other's.",
+    ]
     lines += ["", "## Tuned gains and held-out metrics (mean ± std)", ""]
     cols = ["rmse_after", "rmse_after_j1", "rmse_after_j2", "max_abs_e_after",
             "convergence_time", "chattering", "control_effort", "peak_torque"]
@@ -457,10 +475,13 @@ def report(out, command: str | None = None) -> str:
         lines.append(f"| {r['label']} | {r['best_value']:.4g} | {r['feasible_trials']}/"
                      f"{r['trials']} | {r['runs']} | {r['wall_s']:.1f} | {r['sampler_s']:.1f} |")
     fon_of = tuning[(tuning["controller"] == "fonftsm") & (tuning["feedback"] == "output")]
+    held = table[table["gains"] == "tuned"].set_index("case")
     if len(fon_of):
         lines += ["", "**FONFTSM in output feedback.** " + "; ".join(
             f"{r['label']}: {r['feasible_trials']} of {r['trials']} trials feasible (finite, "
-            f"within the torque limit), best score {r['best_value']:.4g}"
+            f"within the torque limit), best score {r['best_value']:.4g}; its tuned gains "
+            f"diverge on {held.loc[r['case'], 'diverged']} of {held.loc[r['case'], 'runs']} "
+            "held-out seeds"
             for _, r in fon_of.iterrows())
             + ". A best score ≥ p means no trial in the search space was stable within the "
             "torque limit (evidence: `trials/<case>/`, every trial's status and t_stop)."]

@@ -27,6 +27,14 @@ if __name__ == "__main__":
         folder = HERE / "results" / "tuned_comparison"
         if not publish:
             folder = Path(argv[argv.index("--out") + 1])
+        import pandas as pd
+
+        from aofstsm.comparison import claim_table
+        from aofstsm.study.runner import write_parquet
+
+        claims = claim_table(pd.read_parquet(folder / "tuned.parquet"),
+                             pd.read_parquet(folder / "claim1_beta.parquet"))
+        write_parquet(claims, folder / "claims.parquet")
         write_text(report(folder), folder / "REPORT.md")
     else:
         main("tuned_comparison", argv, default_output=HERE / "results" / "tuned_comparison")
