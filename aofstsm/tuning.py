@@ -154,8 +154,10 @@ def make_sampler(sampler, seed: int | None, batch_size: int = 50):
 
     if not isinstance(sampler, str):
         return sampler
-    if sampler == "tpe":
-        return optuna.samplers.TPESampler(seed=seed)
+    if sampler == "tpe":  # Optuna's TPE, its estimators fitted once per batch (same samples)
+        from aofstsm.samplers import BatchTPESampler
+
+        return BatchTPESampler(seed=seed)
     if sampler == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=seed)
     if sampler == "random":
@@ -200,7 +202,8 @@ def tune(
     n_trials, batch_size : int
         Trials in all, and per kernel call (the last batch may be smaller).
     sampler : str or optuna sampler
-        ``tpe`` (default), ``cmaes``, ``random``, ``nsga2``; seeded with ``seed``.
+        ``tpe`` (default: :class:`aofstsm.samplers.BatchTPESampler`, Optuna's TPE fitted once
+        per batch), ``cmaes``, ``random``, ``nsga2``; seeded with ``seed``.
     storage, study_name : str, optional
         Optuna storage (``sqlite:///study.db``): an existing study of that name is resumed.
     root : path-like, optional

@@ -13,7 +13,9 @@ One after another, on the same machine, all with T = 10 s, the 2-DOF arm, SF AOF
 4. *tune*: ``aofstsm.tune(..., n_trials=<trials>, batch_size=<batch>)`` in this process, split
    into sampler (ask, suggest, tell) and kernel time (``import optuna`` timed apart, before);
 5. *sampler alone*: the same TPE ask/tell loop with a free objective (no simulation) — what
-   the sampler costs by itself at this trial count.
+   the sampler costs by itself at this trial count — with ``aofstsm.samplers.BatchTPESampler``
+   (used by all three forms above: Optuna's TPE, fitted once per batch, the same samples) and
+   with Optuna's own ``TPESampler``.
 
 Ratios are of trials/s measured in this one run. Not a test: no timing is asserted.
 """
@@ -78,6 +80,7 @@ def study_args(n_trials: int, n_jobs: int, T: float, sweep_dir: Path, launcher="
         f"hydra.sweeper.n_trials={n_trials}",
         f"hydra.sweeper.n_jobs={n_jobs}",
         "hydra.sweeper.sampler.seed=1",
+        "hydra.sweeper.sampler._target_=aofstsm.samplers.BatchTPESampler",
         f"T={T:g}",
         "memory=soe",
         "output=summary",
@@ -87,15 +90,18 @@ def study_args(n_trials: int, n_jobs: int, T: float, sweep_dir: Path, launcher="
     ]
 
 
-def sampler_alone(n_trials: int, batch: int, seed: int = 1) -> float:
-    """Seconds of TPE ask/tell for ``n_trials`` in batches, objective free (a smooth bowl)."""
+def sampler_alone(n_trials: int, batch: int, seed: int = 1, stock: bool = False) -> float:
+    """Seconds of TPE ask/tell for ``n_trials`` in batches, objective free (a smooth bowl):
+    aofstsm's BatchTPESampler, or (``stock``) Optuna's own TPESampler."""
     import optuna
 
+    from aofstsm.samplers import BatchTPESampler
     from aofstsm.tuning import distribution
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     dists = {k: distribution(v) for k, v in TUNE_SPACE.items()}
-    study = optuna.create_study(sampler=optuna.samplers.TPESampler(seed=seed))
+    cls = optuna.samplers.TPESampler if stock else BatchTPESampler
+    study = optuna.create_study(sampler=cls(seed=seed))
     start = time.perf_counter()
     done = 0
     while done < n_trials:
@@ -156,7 +162,9 @@ def main(argv=None) -> dict:
           f"{timing['sampler_s']:.1f} s, kernel {timing['kernel_s']:.1f} s)")
     loads["after tune"] = load_average()
     alone = sampler_alone(args.trials, args.batch)
-    print(f"TPE ask/tell alone, {args.trials} trials: {alone:.1f} s")
+    stock = sampler_alone(args.trials, args.batch, stock=True)
+    print(f"TPE ask/tell alone, {args.trials} trials: {alone:.1f} s (Optuna's TPESampler: "
+          f"{stock:.1f} s)")
 
     rate = {"batch": args.trials / batch, "basic": args.basic / basic,
             "tune": args.trials / tune_s}
@@ -178,6 +186,7 @@ def main(argv=None) -> dict:
         "tune_sampler_s": timing["sampler_s"],
         "tune_kernel_s": timing["kernel_s"],
         "sampler_alone_s": alone,
+        "stock_tpe_alone_s": stock,
         "trials_per_s": rate,
         "batch_over_basic": rate["batch"] / rate["basic"],
         "tune_over_basic": rate["tune"] / rate["basic"],
@@ -193,7 +202,8 @@ def main(argv=None) -> dict:
     print(f"| aofstsm.tune, {args.trials} trials | {tune_s:.1f} s ({rate['tune']:.1f} trials/s) |")
     print(f"| of which sampler / kernel | {timing['sampler_s']:.1f} s / "
           f"{timing['kernel_s']:.1f} s |")
-    print(f"| TPE ask/tell alone, {args.trials} trials | {alone:.1f} s |")
+    print(f"| TPE ask/tell alone, {args.trials} trials (BatchTPESampler) | {alone:.1f} s |")
+    print(f"| the same with Optuna's TPESampler | {stock:.1f} s |")
     print(f"| fixed start-up (1-job multirun) | {startup:.1f} s |")
     print(f"| import optuna (in every sweeper run; before tune's timing) | {import_s:.1f} s |")
     print(f"| trials/s: batch / basic | {out['batch_over_basic']:.0f}x |")

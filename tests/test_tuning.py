@@ -370,3 +370,29 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
         assert (tmp_path / "pareto" / f"{case}.png").exists()
         assert pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")["pareto"].dtype == bool
     assert len(outcome.table) == 4
+
+
+def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
+    from aofstsm.samplers import BatchTPESampler
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    space = {"x": optuna.distributions.UniformDistribution(-1, 1),
+             "y": optuna.distributions.LogUniformDistribution(1e-3, 10.0),
+             "n": optuna.distributions.IntUniformDistribution(1, 9)}
+
+    def study_of(sampler, directions):
+        study = optuna.create_study(sampler=sampler, directions=directions)
+        for _ in range(5):  # 5 batches of 12: fits from 0, 12, 24, ... finished trials
+            trials = [study.ask(space) for _ in range(12)]
+            for t in trials:
+                p = t.params
+                v = [(p["x"] - 0.3) ** 2 + abs(math.log(p["y"])), p["n"] + p["x"]]
+                study.tell(t, v[: len(directions)])
+        return [t.params for t in study.trials]
+
+    for directions in (["minimize"], ["minimize", "minimize"]):
+        stock = study_of(optuna.samplers.TPESampler(seed=5, n_startup_trials=10), directions)
+        batch = study_of(BatchTPESampler(seed=5, n_startup_trials=10), directions)
+        assert batch == stock
+        other = study_of(BatchTPESampler(seed=6, n_startup_trials=10), directions)
+        assert other != stock

@@ -32,7 +32,8 @@ hydra:
     storage: null
     n_trials: 256
     n_jobs: 64           # trials per batch = per kernel call
-    sampler:            # TPE (the sweeper's default sampler)
+    sampler:            # Optuna's TPE, fitted once per batch: the same samples, faster
+      _target_: aofstsm.samplers.BatchTPESampler
       seed: 1234
     params:
       search.N1: tag(log, interval(0.01, 20.0))

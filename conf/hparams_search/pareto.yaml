@@ -17,5 +17,6 @@ hydra:
   sweeper:
     study_name: aofstsm_pareto
     sampler:
+      _target_: optuna.samplers.NSGAIISampler   # (aofstsm_sf names BatchTPESampler)
       seed: 1234
       population_size: 64   # = n_jobs: one generation per kernel call
