@@ -174,6 +174,7 @@ class _Composer:
         self.bases: dict[tuple, tuple] = {}
         self._parsed: dict[str, tuple] = {}
         self._effects: dict[tuple, tuple] = {}
+        self._scratch: dict[tuple, DictConfig] = {}
 
     def _parse(self, line: str):
         """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
@@ -207,8 +208,15 @@ class _Composer:
         key = (structural, o.input_line)
         hit = self._effects.get(key)
         if hit is None:
+            # A tuning sweeper's overrides are all distinct (key=<float>): a scalar key is set
+            # on one scratch copy per base and set back, instead of a deep copy each.
+            scratch = self._scratch.get(structural)
+            if scratch is None:
+                scratch = self._scratch[structural] = copy.deepcopy(task)
+            old = OmegaConf.select(scratch, o.key_or_group, default=None)
+            scalar = old is not None and not OmegaConf.is_config(old)
             try:
-                job = copy.deepcopy(task)
+                job = scratch if scalar else copy.deepcopy(task)
                 self.apply([o], job)
                 node = OmegaConf.select(job, o.key_or_group)
                 if OmegaConf.is_config(node):
@@ -216,6 +224,9 @@ class _Composer:
                 hit = (node, None)
             except Exception as err:
                 hit = (None, err)
+            finally:
+                if scalar:
+                    OmegaConf.update(scratch, o.key_or_group, old, merge=False)
             self._effects[key] = hit
         if hit[1] is not None:
             raise hit[1]
