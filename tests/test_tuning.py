@@ -396,3 +396,23 @@ def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
         assert batch == stock
         other = study_of(BatchTPESampler(seed=6, n_startup_trials=10), directions)
         assert other != stock
+
+
+@pytest.mark.parametrize(
+    "line",
+    ["controller.k1=12.167619236823386", "controller.k1=1e-05", "a.b_c=-3.5E+20", "x=10.",
+     "x=.5", "x=10", "x=abc", "x=1_0.0", "hydra/launcher=basic", "+x=1.0", "x=[1.0,2.0]",
+     "x=inf"],
+)
+def test_float_override_fast_path_is_what_hydras_parser_makes(line):
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from hydra_plugins.aofstsm_batch.batch_launcher import float_override
+
+    fast = float_override(line)
+    if fast is not None:
+        (parsed,) = OverridesParser.create().parse_overrides([line])
+        assert fast == parsed and type(fast.value()) is type(parsed.value()) is float
+    else:  # left to the parser: not a plain key=<float literal with . or e>
+        assert line in {"x=10", "x=abc", "x=1_0.0", "hydra/launcher=basic", "+x=1.0",
+                        "x=[1.0,2.0]", "x=inf"}

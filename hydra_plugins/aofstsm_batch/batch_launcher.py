@@ -42,6 +42,29 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 log = logging.getLogger(__name__)
 
 _HYDRA_INTERPOLATION = re.compile(r"\$\{[^}]*hydra")
+#: ``key=<float literal>`` as a tuning sweeper writes it (``controller.k1=12.16``, ``x=1e-05``).
+_FLOAT_OVERRIDE = re.compile(
+    r"^([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)=([+-]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)$"
+)
+
+
+def float_override(line: str, config_loader=None):
+    """The Override Hydra's parser makes of ``key=<float literal>`` (a literal with a point or
+    an exponent), built directly — the grammar costs ~2 ms a line, and every trial of a tuning
+    sweeper brings new ones; None for any other line."""
+    from hydra.core.override_parser.types import Override, OverrideType, ValueType
+
+    m = _FLOAT_OVERRIDE.match(line)
+    if m is None or not any(c in m[2] for c in ".eE"):
+        return None
+    return Override(
+        type=OverrideType.CHANGE,
+        key_or_group=m[1],
+        value_type=ValueType.ELEMENT,
+        _value=float(m[2]),
+        input_line=line,
+        config_loader=config_loader,
+    )
 
 
 @dataclass
@@ -180,7 +203,9 @@ class _Composer:
         """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
         hit = self._parsed.get(line)
         if hit is None:
-            (o,) = self.parser.parse_overrides([line])
+            o = float_override(line, self.loader)
+            if o is None:
+                (o,) = self.parser.parse_overrides([line])
             structural = (
                 o.is_hydra_override()
                 or o.package is not None
