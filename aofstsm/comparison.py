@@ -127,10 +127,12 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
                                "aggregate": settings.get("aggregate", "mean"),
                                "k": float(settings.get("k", 1.0))})
         t0 = time.perf_counter()
+        stale = _parts(out / "trials" / case.name)
         study, trials = tune(bases[case], space_of(settings, case), obj, n_trials,
                              batch_size=batch, sampler=settings.get("sampler", "tpe"),
                              seed=int(settings["seed"]), root=out / "trials" / case.name)
         wall = time.perf_counter() - t0
+        _remove(stale)  # a rerun replaces the case's trials (once the new ones are written)
         best = study.best_trial
         tuned[case] = apply_params(bases[case], best.params)
         feasible = int(np.sum([t.value is not None and t.value < obj.penalty
@@ -161,6 +163,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     t0 = time.perf_counter()
     results = simulate_batch([c for *_, c in runs] + [c for *_, c in beta_runs])
     heldout_wall = time.perf_counter() - t0
+    stale = _parts(out / "heldout")
     writer = dataset.DatasetWriter(out / "heldout", {"aofstsm.study": json.dumps(name)})
     records, now = [], time.time()
     for job, ((case, gains, c), r) in enumerate(zip(runs, results, strict=False)):
@@ -169,6 +172,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         writer.add(rec)
         records.append(rec)
     writer.close()
+    _remove(stale)
     frame = dataset.summary_table(records).to_pandas()
     frame["case"] = [case.name for case, _, _ in runs]
     frame["gains"] = [g for _, g, _ in runs]
@@ -241,6 +245,16 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     log(f"{name}: {len(cases)} cases x {n_trials} trials, held-out {len(heldout)} seeds; "
         f"{wall:.1f} s -> {out}")
     return StudyOutcome(name, table, files)
+
+
+def _parts(root: Path) -> list[Path]:
+    return [p for kind in (dataset.SUMMARY, dataset.TIMESERIES)
+            for p in dataset.part_files(root, kind)]
+
+
+def _remove(paths) -> None:
+    for p in paths:
+        p.unlink(missing_ok=True)
 
 
 def _plain(v):

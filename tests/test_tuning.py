@@ -370,6 +370,10 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
         assert (tmp_path / "pareto" / f"{case}.png").exists()
         assert pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")["pareto"].dtype == bool
     assert len(outcome.table) == 4
+    # a rerun replaces its datasets instead of adding to them
+    run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
+    assert len(load(tmp_path / "heldout")) == 8  # 2 cases x (printed, tuned) x 2 seeds
+    assert len(load(tmp_path / "trials" / "aofstsm_SF_none")) == 6
 
 
 def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
