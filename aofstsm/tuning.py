@@ -315,6 +315,32 @@ def _tune(optuna, simulate_batch, base, dists, obj, n_trials, batch_size, sample
     return study, frame
 
 
+def evaluate(configs, seeds=tuple(range(100, 110)), *, threads=None):
+    """Re-run tuned settings on held-out noise seeds, all in one kernel call.
+
+    ``configs``: a RunConfig, a list of them, or a mapping label → RunConfig (e.g.
+    ``apply_params(base, study.best_params)``). Returns one row per config: ``label``,
+    ``runs``, ``diverged`` and every metric's mean (over the runs that did not diverge) with
+    ``<metric>_std`` beside it.
+    """
+    import pandas as pd
+
+    from aofstsm.comparison import _mean_std
+    from aofstsm.engine import simulate_batch
+
+    if isinstance(configs, RunConfig):
+        configs = {"config": configs}
+    elif not isinstance(configs, Mapping):
+        configs = {f"config {i}": c for i, c in enumerate(configs)}
+    seeds = [int(s) for s in seeds]
+    runs = [(label, validate(c).replace(seed=s, **{"output.timeseries": False}))
+            for label, c in configs.items() for s in seeds]
+    batch = simulate_batch([c for _, c in runs], threads=threads)
+    frame = pd.DataFrame([{"label": label, **r.summary()}
+                          for (label, _), r in zip(runs, batch, strict=True)])
+    return _mean_std(frame, ["label"])
+
+
 def trials_frame(records: Sequence[dataset.Record], study, obj: ObjectiveConfig):
     """A sweep summary's columns for ``records`` plus ``trial`` and the trial's ``value``(s)."""
     frame = dataset.summary_table(list(records)).to_pandas()

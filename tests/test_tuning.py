@@ -420,3 +420,15 @@ def test_float_override_fast_path_is_what_hydras_parser_makes(line):
     else:  # left to the parser: not a plain key=<float literal with . or e>
         assert line in {"x=10", "x=abc", "x=1_0.0", "hydra/launcher=basic", "+x=1.0",
                         "x=[1.0,2.0]", "x=inf"}
+
+
+def test_evaluate_on_held_out_seeds(compiled):
+    from aofstsm.tuning import evaluate
+
+    base = _base().replace(**{"noise.power": 4e-8})
+    table = evaluate({"a": base, "b": base.replace(**{"controller.k1": 5.0})}, seeds=[7, 8, 9])
+    assert table["label"].tolist() == ["a", "b"] and (table["runs"] == 3).all()
+    direct = [aofstsm.simulate(base.replace(seed=s)).metric("rmse_after") for s in (7, 8, 9)]
+    assert table.loc[0, "rmse_after"] == pytest.approx(np.mean(direct))
+    assert table.loc[0, "rmse_after_std"] == pytest.approx(np.std(direct))
+    assert table.loc[0, "rmse_after_std"] > 0
