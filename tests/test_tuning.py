@@ -203,9 +203,11 @@ def test_sqlite_storage_resumes_the_study_with_trial_numbers(tmp_path):
         assert df.loc[t.number, "rmse_after"] == pytest.approx(t.value)
 
 
-def test_robust_trial_runs_its_seeds_in_one_kernel_call(tmp_path):
+@pytest.mark.parametrize("launcher", ["batch", "basic"])
+def test_robust_trial_runs_its_seeds_in_one_kernel_call(tmp_path, launcher):
     proc = optuna_sweep(
         tmp_path,
+        f"hydra/launcher={launcher}",
         "controller.k1=interval(1,50)",
         "noise=paper",
         "objective.seeds=[3,4,5]",
@@ -214,7 +216,8 @@ def test_robust_trial_runs_its_seeds_in_one_kernel_call(tmp_path):
         n_trials=2,
         n_jobs=2,
     )
-    assert "6 runs" in proc.stdout and "1 kernel calls" in proc.stdout
+    if launcher == "batch":
+        assert "6 runs" in proc.stdout and "1 kernel calls" in proc.stdout
     df = load(tmp_path)
     assert len(df) == 6
     values = []
@@ -432,3 +435,12 @@ def test_evaluate_on_held_out_seeds(compiled):
     assert table.loc[0, "rmse_after"] == pytest.approx(np.mean(direct))
     assert table.loc[0, "rmse_after_std"] == pytest.approx(np.std(direct))
     assert table.loc[0, "rmse_after_std"] > 0
+
+
+@pytest.mark.parametrize("sampler", ["cmaes", "random", "nsga2"])
+def test_tune_other_samplers(compiled, sampler):
+    space = {"controller.k1": (1.0, 50.0, "log"), "controller.beta": (0.1, 0.99)}
+    study, df = aofstsm.tune(_base(), space, "rmse_after", n_trials=6, batch_size=3,
+                             sampler=sampler, seed=2)
+    assert len(study.trials) == 6 and df["status"].eq("ok").all()
+    assert study.best_value == pytest.approx(df["rmse_after"].min())
