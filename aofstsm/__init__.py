@@ -1,7 +1,8 @@
 """aofstsm: a Numba-accelerated batch engine for fractional-order super-twisting SMC.
 
-Public API: :func:`simulate`, :func:`simulate_batch`, the typed :class:`RunConfig` tree, and
-array-level helpers for the parts (GL operators, the differentiator, the plant's terms).
+Public API: :func:`simulate`, :func:`simulate_batch`, :func:`tune` (gain tuning), the typed
+:class:`RunConfig` tree, and array-level helpers for the parts (GL operators, the differentiator,
+the plant's terms).
 """
 
 from aofstsm import arm_checks as _arm_checks  # noqa: F401 - registers M(q0) validation
@@ -27,6 +28,16 @@ from aofstsm.observers import differentiate
 from aofstsm.plant_api import coriolis_times_qdot, gravity, mass_matrix
 from aofstsm.result import BatchResult, Result
 from aofstsm.trajectories import desired_trajectory
+
+
+def __getattr__(name):
+    # aofstsm.tune (aofstsm/tuning.py) imports Optuna only when asked for (the [tune] extra)
+    if name == "tune":
+        from aofstsm.tuning import tune
+
+        return tune
+    raise AttributeError(f"module 'aofstsm' has no attribute {name!r}")
+
 
 __all__ = [
     "__version__",
@@ -54,6 +65,7 @@ __all__ = [
     "mass_matrix",
     "simulate",
     "simulate_batch",
+    "tune",
     "validate",
     "window_truncation_error",
 ]

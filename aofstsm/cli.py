@@ -24,6 +24,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
+from aofstsm import objective
 from aofstsm.compose import CONF_PATH, conf_dir, split_app_config, to_run_config
 from aofstsm.config import ConfigError, RunConfig
 
@@ -117,6 +118,8 @@ def _job_context():
 def _hydra_main(cfg: DictConfig):
     import json
 
+    from hydra.core.hydra_config import HydraConfig
+
     from aofstsm import dataset
 
     multirun, root, job, overrides = _job_context()
@@ -130,6 +133,8 @@ def _hydra_main(cfg: DictConfig):
             sys.exit(2)
         # One job of a sweep (basic launcher): record it as invalid and fail only this job.
         dataset.write_job(root, job, dataset.invalid_run_id(overrides), overrides, error=str(err))
+        if objective.optimizing(HydraConfig.get().sweeper):  # a tuning sweeper gets a score
+            return objective.invalid_score(objective.from_app_or_default(data.get("objective")))
         raise
     if app["study"] is not None and not multirun:
         # A study preset as a single run runs the whole study (aofstsm.study) into the run
@@ -152,6 +157,13 @@ def _hydra_main(cfg: DictConfig):
             {"overrides": overrides, "launcher": "task function", "multirun": multirun}
         ),
     }
+    obj = app["objective"]
+    if obj.active and obj.seeds is not None:  # a robust trial: one kernel call over its seeds
+        from aofstsm.tuning import run_trial
+
+        value = run_trial(config, obj, root=root, job=job, overrides=overrides, metadata=metadata)
+        log.info(f"results: {root} (summary/, timeseries/); objective = {value}")
+        return value
     # Through logging, so Hydra's job logging puts every line in the job's .log file too; its
     # console handler prints the message alone (conf/config.yaml), as print did.
     result = run_job(
@@ -169,6 +181,8 @@ def _hydra_main(cfg: DictConfig):
     )
     if result is None:
         return None
+    if obj.active:  # a float (a list for several metrics), as Hydra's tuning sweepers expect
+        return objective.score([result.summary()], obj, config.T)
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
     row.update(result.overall)
     return row

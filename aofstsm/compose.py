@@ -15,7 +15,7 @@ import importlib.resources
 
 from omegaconf import DictConfig, OmegaConf
 
-from aofstsm import budget, schema
+from aofstsm import budget, objective, schema
 from aofstsm.config import ConfigError, RunConfig, from_dict, validate
 
 #: The package that holds ``conf/`` (config groups and ``experiment=`` presets).
@@ -37,6 +37,7 @@ def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     data = dict(data)
     data.pop("hydra", None)
     app = {key: data.pop(key, default) for key, (_, default) in schema.APP_KEYS.items()}
+    app["objective"] = objective.from_app(app["objective"])  # ConfigError names objective.<key>
     limit = app.get("memory_budget")
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit <= 0):
         raise ConfigError(

@@ -37,6 +37,13 @@ class Job:
     #: The config as composed, when it failed validation (fills the invalid row's columns).
     unvalidated: RunConfig | None = None
     resume: bool = False
+    #: Key of its entry in :attr:`SweepReport.rows` (default: ``num``); a tuning trial run
+    #: once per seed keeps one job number and gets one key per seed.
+    key: object = None
+
+    @property
+    def row_key(self):
+        return self.num if self.key is None else self.key
 
 
 @dataclass
@@ -57,7 +64,8 @@ class SweepReport:
     wrote: set = field(default_factory=set)
     #: The signal that stopped the sweep (SIGINT/SIGTERM), or None.
     signum: int | None = None
-    #: Per job number: ``{"run_id", "status", "message", <overall metrics>}``.
+    #: Per job number (:attr:`Job.row_key`): ``{"run_id", "status", "message", <metrics>}``
+    #: with overall and per-joint metrics (``rmse_after``, ``rmse_after_j1``).
     rows: dict[int, dict] = field(default_factory=dict)
 
     def add(self, other: SweepReport) -> None:
@@ -215,7 +223,7 @@ def run_sweep(
                 rid = dataset.invalid_run_id(job.overrides)
                 num = index.number(rid, job.num)
                 report.invalid += 1
-                report.rows[job.num] = {"run_id": rid, "status": "invalid", "message": job.error}
+                report.rows[job.row_key] = {"run_id": rid, "status": "invalid", "message": job.error}
                 if not index.has_row(rid):  # one row per job: a resume does not repeat it
                     record(job, num, rid, job.unvalidated, None, job.error, time.time())
                     report.wrote.add(dataset.SUMMARY)
@@ -224,7 +232,7 @@ def run_sweep(
             num = index.number(rid, job.num)
             if job.resume and index.finished(rid):
                 report.skipped += 1
-                report.rows[job.num] = {"run_id": rid, "status": "skipped", "message": "resume"}
+                report.rows[job.row_key] = {"run_id": rid, "status": "skipped", "message": "resume"}
                 continue
             by_run.setdefault(rid, []).append((job, num))
 
@@ -253,8 +261,8 @@ def run_sweep(
                     report.wrote.add(dataset.TIMESERIES)
                 row = {"run_id": rid, "status": result.status, "t_stop": result.t_stop}
                 row["message"] = result.message
-                row.update(result.overall)
-                report.rows[job.num] = row
+                row.update(result.summary())  # per-joint too: objectives may name a joint
+                report.rows[job.row_key] = row
 
         bar = Progress(sum(len(by_run[r]) for c in chunks for r in c), progress)
         try:

@@ -13,8 +13,11 @@ defaults:
   - output: full
   - _self_
   - experiment: null   # presets in conf/experiment/ come last so they can set anything
+  # The sweeper: hparams_search/none picks hydra/sweeper=batch (Hydra's basic sweeper; leaves
+  # composing each job to the batch launcher); a tuning preset (conf/hparams_search/) picks an
+  # Optuna sweeper instead (an override here, in the primary config, would beat the preset's).
+  - hparams_search: none
   - override hydra/launcher: batch   # --multirun runs batches of the kernel (hydra/launcher=basic: one job at a time)
-  - override hydra/sweeper: batch    # Hydra's basic sweeper; leaves composing each job to the batch launcher
 
 metrics:
   transient: null      # metrics "after" use t >= transient [s]; null: the paper's 1 s (T/2 when T < 2 s)
@@ -26,6 +29,17 @@ T: 10.0                # duration [s]
 seed: 0                # measurement-noise seed
 resume: false          # skip runs whose summary row is already in the results directory
 memory_budget: null    # bytes a kernel call may use (null: 80 % of the available memory)
+
+# What a job returns to a tuning sweeper (hydra/sweeper=optuna, aofstsm_optuna) and to
+# aofstsm.tune; scoring and penalties in aofstsm/objective.py.
+objective:
+  metric: rmse_after   # a summary metric, overall or per joint (rmse_after_j2); a list: multi-objective
+  direction: minimize  # or maximize; a list as long as metric
+  seeds: null          # a list of noise seeds: each trial runs once per seed (one kernel call)
+  aggregate: mean      # mean | mean_std (mean + k * std over the seeds)
+  k: 1.0
+  torque_limit: null   # peak |tau| bound [N m]: over it the trial scores a penalty
+  penalty: 1.0e6       # penalty scale p: over-limit (p, 2p], diverged (2p, 3p], invalid 3p
 
 hydra:
   job:

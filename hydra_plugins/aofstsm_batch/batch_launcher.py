@@ -42,6 +42,29 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 log = logging.getLogger(__name__)
 
 _HYDRA_INTERPOLATION = re.compile(r"\$\{[^}]*hydra")
+#: ``key=<float literal>`` as a tuning sweeper writes it (``controller.k1=12.16``, ``x=1e-05``).
+_FLOAT_OVERRIDE = re.compile(
+    r"^([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)=([+-]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)$"
+)
+
+
+def float_override(line: str, config_loader=None):
+    """The Override Hydra's parser makes of ``key=<float literal>`` (a literal with a point or
+    an exponent), built directly — the grammar costs ~2 ms a line, and every trial of a tuning
+    sweeper brings new ones; None for any other line."""
+    from hydra.core.override_parser.types import Override, OverrideType, ValueType
+
+    m = _FLOAT_OVERRIDE.match(line)
+    if m is None or not any(c in m[2] for c in ".eE"):
+        return None
+    return Override(
+        type=OverrideType.CHANGE,
+        key_or_group=m[1],
+        value_type=ValueType.ELEMENT,
+        _value=float(m[2]),
+        input_line=line,
+        config_loader=config_loader,
+    )
 
 
 @dataclass
@@ -273,12 +296,15 @@ class _Composer:
         self.bases: dict[tuple, tuple] = {}
         self._parsed: dict[str, tuple] = {}
         self._effects: dict[tuple, tuple] = {}
+        self._scratch: dict[tuple, DictConfig] = {}
 
     def _parse(self, line: str):
         """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
         hit = self._parsed.get(line)
         if hit is None:
-            (o,) = self.parser.parse_overrides([line])
+            o = float_override(line, self.loader)
+            if o is None:
+                (o,) = self.parser.parse_overrides([line])
             structural = (
                 o.is_hydra_override()
                 or o.package is not None
@@ -306,8 +332,15 @@ class _Composer:
         key = (structural, o.input_line)
         hit = self._effects.get(key)
         if hit is None:
+            # A tuning sweeper's overrides are all distinct (key=<float>): a scalar key is set
+            # on one scratch copy per base and set back, instead of a deep copy each.
+            scratch = self._scratch.get(structural)
+            if scratch is None:
+                scratch = self._scratch[structural] = copy.deepcopy(task)
+            old = OmegaConf.select(scratch, o.key_or_group, default=None)
+            scalar = old is not None and not OmegaConf.is_config(old)
             try:
-                job = copy.deepcopy(task)
+                job = scratch if scalar else copy.deepcopy(task)
                 self.apply([o], job)
                 node = OmegaConf.select(job, o.key_or_group)
                 if OmegaConf.is_config(node):
@@ -315,6 +348,9 @@ class _Composer:
                 hit = (node, None)
             except Exception as err:
                 hit = (None, err)
+            finally:
+                if scalar:
+                    OmegaConf.update(scratch, o.key_or_group, old, merge=False)
             self._effects[key] = hit
         if hit[1] is not None:
             raise hit[1]
@@ -534,8 +570,10 @@ class BatchLauncher(Launcher):
         from aofstsm.compose import split_app_config
         from aofstsm.config import ConfigError, from_dict
         from aofstsm.executors import ExecutorError, make_executor
+        from aofstsm.objective import from_app_or_default, optimizing
         from aofstsm.schema import APP_KEYS
         from aofstsm.sweep import Job, run_sweep
+        from aofstsm.tuning import expand_seeds, job_return
 
         setup_globals()
         assert self.config is not None and self.hydra_context is not None
@@ -556,17 +594,18 @@ class BatchLauncher(Launcher):
 
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = _Composer(self.hydra_context, self.config)
-        jobs, task_cfgs, hydra_cfgs, job_dirs = [], [], [], []
+        jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
         for idx, overrides in enumerate(job_overrides):
             num = initial_job_idx + idx
             overrides = list(overrides)
             shown = [o for o in overrides if not o.startswith("resume=")]
-            task_cfg = hydra_cfg = None
+            task_cfg = hydra_cfg = objective = None
             try:
                 task_cfg, data, hydra_cfg = composer.compose(overrides, num)
                 resume = bool(data.get("resume", False))
                 try:
-                    config, _ = split_app_config(data)
+                    config, app = split_app_config(data)
+                    objective = app["objective"]
                     job = Job(num, shown, config=config, resume=resume)
                 except ConfigError as err:
                     try:
@@ -576,11 +615,14 @@ class BatchLauncher(Launcher):
                     except ConfigError:
                         unvalidated = None
                     job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
+                    objective = from_app_or_default(data.get("objective"))
             except Exception as err:  # composition: unknown key, wrong type, bad override
                 job = Job(num, shown, error=_one_line(err))
+                objective = from_app_or_default(None)
             if task_cfg is None and job.error is None:
                 task_cfg = data  # made a DictConfig only if someone reads JobReturn.cfg
             jobs.append(job)
+            objectives.append(objective)
             task_cfgs.append(task_cfg)
             hydra_cfgs.append(hydra_cfg)
             job_dirs.append(
@@ -619,12 +661,16 @@ class BatchLauncher(Launcher):
             from aofstsm.startup import announce_compile
 
             announce_compile(lambda line: print(f"aofstsm: {line}", flush=True))
+        # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
+        # is one kernel call unless chunk_size says otherwise; every job returns a score.
+        tuning = optimizing(self.config.hydra.sweeper)
+        run_jobs = expand_seeds(jobs, objectives)
         try:
             report = run_sweep(
-                jobs,
+                run_jobs,
                 sweep_dir,
                 executor=executor,
-                chunk_size=self.chunk_size,
+                chunk_size=self.chunk_size or (len(run_jobs) if tuning else None),
                 max_chunk_bytes=self.max_chunk_bytes,
                 progress=self.progress,
                 metadata=metadata,
@@ -658,8 +704,8 @@ class BatchLauncher(Launcher):
             sys.exit(EXIT_STATUS.get(report.signum, 128 + int(report.signum)))
 
         returns = []
-        for overrides, job, task_cfg, hydra_cfg, job_dir in zip(
-            job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, strict=True
+        for overrides, job, task_cfg, hydra_cfg, job_dir, objective in zip(
+            job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, objectives, strict=True
         ):
             ret = _JobReturn(
                 overrides=list(overrides),
@@ -669,7 +715,12 @@ class BatchLauncher(Launcher):
                 task_name=str(self.config.hydra.job.name),
             )
             row = report.rows.get(job.num) or {}
-            if job.error is not None:
+            if tuning or (job.error is None and objective is not None and objective.active):
+                # a score (the documented penalty for a refused or diverged trial), never a
+                # failure: an optimising sweeper would stop the study on a FAILED job
+                ret.status = JobStatus.COMPLETED
+                ret.return_value = job_return(job, objective, report.rows)
+            elif job.error is not None:
                 ret.status = JobStatus.FAILED
                 ret.return_value = InvalidJob(
                     f"job #{job.num} {' '.join(job.overrides)}: {job.error}"
