@@ -223,7 +223,9 @@ def run_sweep(
                 rid = dataset.invalid_run_id(job.overrides)
                 num = index.number(rid, job.num)
                 report.invalid += 1
-                report.rows[job.row_key] = {"run_id": rid, "status": "invalid", "message": job.error}
+                report.rows[job.row_key] = {
+                    "run_id": rid, "status": "invalid", "message": job.error
+                }
                 if not index.has_row(rid):  # one row per job: a resume does not repeat it
                     record(job, num, rid, job.unvalidated, None, job.error, time.time())
                     report.wrote.add(dataset.SUMMARY)
