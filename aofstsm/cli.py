@@ -58,6 +58,7 @@ def run_job(
     resume: bool = False,
     metadata: dict | None = None,
     memory_budget: int | None = None,
+    by_number: bool = False,
 ):
     """Simulate one run and print its status and metrics; returns the result.
 
@@ -81,12 +82,23 @@ def run_job(
     except KeyboardInterrupt as err:  # aofstsm.stop.Interrupted: the run's row says so
         results = getattr(err, "results", None)
         if root is not None and results is not None:
-            dataset.write_job(root, job, rid, overrides, config, results[0], metadata=metadata)
+            dataset.write_job(
+                root,
+                job,
+                rid,
+                overrides,
+                config,
+                results[0],
+                metadata=metadata,
+                by_number=by_number,
+            )
             err.root = root
         raise
     wall = time.perf_counter() - start
     if root is not None:
-        dataset.write_job(root, job, rid, overrides, config, result, metadata=metadata)
+        dataset.write_job(
+            root, job, rid, overrides, config, result, metadata=metadata, by_number=by_number
+        )
     c = config
     out(
         f"{c.controller.kind} {c.observer.feedback}-feedback beta={c.controller.beta} "
@@ -132,8 +144,16 @@ def _hydra_main(cfg: DictConfig):
             print(f"aofstsm: invalid config: {err}", file=sys.stderr)
             sys.exit(2)
         # One job of a sweep (basic launcher): record it as invalid and fail only this job.
-        dataset.write_job(root, job, dataset.invalid_run_id(overrides), overrides, error=str(err))
-        if objective.optimizing(HydraConfig.get().sweeper):  # a tuning sweeper gets a score
+        tuning = objective.optimizing(HydraConfig.get().sweeper)
+        dataset.write_job(
+            root,
+            job,
+            dataset.invalid_run_id(overrides),
+            overrides,
+            error=str(err),
+            by_number=tuning,
+        )
+        if tuning:  # a tuning sweeper gets a score
             return objective.invalid_score(objective.from_app_or_default(data.get("objective")))
         raise
     if app["study"] is not None and not multirun:
@@ -175,6 +195,7 @@ def _hydra_main(cfg: DictConfig):
         resume=app["resume"],
         metadata=metadata,
         memory_budget=app["memory_budget"],
+        by_number=multirun and objective.optimizing(HydraConfig.get().sweeper),
     )
     log.info(
         f"results: {root} ({'summary/, timeseries/' if config.output.timeseries else 'summary/'})"

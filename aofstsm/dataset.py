@@ -634,10 +634,15 @@ class JobIndex:
     their job number (the k-th job of a launch with one run id gets the k-th number that id
     has); any other job keeps Hydra's number in a fresh directory and otherwise gets the next
     number above every number in the directory. Memory: the rows already there, not the grid.
+
+    ``by_number``: under a tuning sweeper every trial is a job of its own, numbered by the trial
+    (Hydra's job number, which continues when a stored study resumes): two trials that draw the
+    same gains are two rows, and only a row of the same run id *and* number is replaced.
     """
 
-    def __init__(self, root):
+    def __init__(self, root, by_number: bool = False):
         self.root = Path(root)
+        self.by_number = by_number
         self.prior: dict[str, list[tuple[int, str, str]]] = {}  # run id -> (job, status, part)
         top = -1
         for path in part_files(self.root, SUMMARY):
@@ -661,10 +666,14 @@ class JobIndex:
     def finished(self, rid: str) -> bool:
         return any(status in FINISHED for _, status, _ in self.prior.get(rid, ()))
 
-    def has_row(self, rid: str) -> bool:
+    def has_row(self, rid: str, num: int | None = None) -> bool:
+        if self.by_number:
+            return any(j == num for j, _, _ in self.prior.get(rid, ()))
         return rid in self.prior
 
     def number(self, rid: str, hydra_num: int) -> int:
+        if self.by_number:
+            return hydra_num
         rows = self.prior.get(rid)
         if rows:
             k = self._taken.get(rid, 0)
@@ -803,6 +812,7 @@ def write_job(
     error: str | None = None,
     metadata: dict | None = None,
     launch: dict | None = None,
+    by_number: bool = False,
 ) -> int | None:
     """Write one job's row as a one-job launch does (the task function under Hydra's basic
     launcher): under the writer lock, with a job number that never collides
@@ -811,13 +821,13 @@ def write_job(
     root = Path(root)
     key = str(root.resolve())
     with writer_lock(root):
-        index = JobIndex(root)
+        index = JobIndex(root, by_number)
         if key not in _process_launch:
             entry = {"started_at": time.time(), "command": provenance()["aofstsm.command"]}
             entry["launcher"] = "task function"
             _process_launch[key] = record_launch(root, {**entry, **(launch or {})})
         num = index.number(rid, hydra_num)
-        if result is None and index.has_row(rid):
+        if result is None and index.has_row(rid, num):
             return None
         index.replace(rid, num)
         writer = DatasetWriter(root, metadata)

@@ -105,13 +105,13 @@ class SweepState:
     releases the lock.
     """
 
-    def __init__(self, root, launch: dict | None = None):
+    def __init__(self, root, launch: dict | None = None, by_number: bool = False):
         self.root = Path(root)
         self._lock = dataset.writer_lock(self.root)
         self._lock.__enter__()  # raises DirectoryLocked for a second writer
         try:
             dataset.clean(self.root)
-            self.index = dataset.JobIndex(self.root)
+            self.index = dataset.JobIndex(self.root, by_number)
             self.launch = dataset.record_launch(self.root, launch or {})
         except BaseException:
             self._lock.__exit__(None, None, None)
@@ -224,9 +224,11 @@ def run_sweep(
                 num = index.number(rid, job.num)
                 report.invalid += 1
                 report.rows[job.row_key] = {
-                    "run_id": rid, "status": "invalid", "message": job.error
+                    "run_id": rid,
+                    "status": "invalid",
+                    "message": job.error,
                 }
-                if not index.has_row(rid):  # one row per job: a resume does not repeat it
+                if not index.has_row(rid, num):  # one row per job: a resume does not repeat it
                     record(job, num, rid, job.unvalidated, None, job.error, time.time())
                     report.wrote.add(dataset.SUMMARY)
                 continue

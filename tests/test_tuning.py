@@ -279,9 +279,9 @@ def test_tune_one_kernel_call_per_batch_and_sweep_columns(monkeypatch, compiled,
     calls = []
     real = engine.simulate_batch
 
-    def counting(configs, threads=None):
+    def counting(configs, threads=None, **options):
         calls.append(len(configs))
-        return real(configs, threads=threads)
+        return real(configs, threads=threads, **options)
 
     monkeypatch.setattr(engine, "simulate_batch", counting)
     space = {"controller.k1": (1.0, 50.0, "log"), "controller.N[1]": (0.05, 5.0)}

@@ -517,6 +517,7 @@ class BatchLauncher(Launcher):
         import time
 
         from aofstsm import dataset
+        from aofstsm.objective import optimizing
         from aofstsm.sweep import SweepReport, SweepState
 
         self._check_options()
@@ -538,6 +539,7 @@ class BatchLauncher(Launcher):
                     "executor": self.executor,
                     "jobs": self.expected_jobs or n_jobs,
                 },
+                by_number=optimizing(self.config.hydra.sweeper),  # a trial is a job of its own
             )
         except (dataset.DirectoryLocked, dataset.DatasetWriteError) as err:
             print(f"aofstsm: {err}", file=sys.stderr)
