@@ -31,10 +31,16 @@ import pandas as pd
 from aofstsm import dataset
 from aofstsm import objective as ob
 from aofstsm.config import RunConfig
-from aofstsm.metrics import METRIC_NAMES
 
-PRETTY = {"aofstsm": "AOFSTSM", "ofstsm": "OFSTSM", "fonftsm": "FONFTSM",
-          "state": "SF", "output": "OF", "none": "no noise", "paper": "paper noise"}
+PRETTY = {
+    "aofstsm": "AOFSTSM",
+    "ofstsm": "OFSTSM",
+    "fonftsm": "FONFTSM",
+    "state": "SF",
+    "output": "OF",
+    "none": "no noise",
+    "paper": "paper noise",
+}
 
 
 @dataclass(frozen=True)
@@ -73,44 +79,35 @@ def base_config(name: str, case: Case, overrides=()) -> tuple[RunConfig, dict]:
     """The case's printed-gain config and the preset's objective block (through Hydra)."""
     from omegaconf import OmegaConf
 
-    from aofstsm.cli import split_app_config
+    from aofstsm.compose import split_app_config
     from aofstsm.study.definitions import _compose
 
-    cfg = _compose([f"experiment={name}", f"controller={case.controller}",
-                    f"observer={case.feedback}", f"noise={case.noise}", *overrides])
+    cfg = _compose(
+        [
+            f"experiment={name}",
+            f"controller={case.controller}",
+            f"observer={case.feedback}",
+            f"noise={case.noise}",
+            *overrides,
+        ]
+    )
     config, app = split_app_config(OmegaConf.to_container(cfg, resolve=True))
     return config, app["objective"]
-
-
-def _mean_std(frame: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
-    """Per group: every metric's mean and std over seeds, runs and diverged runs."""
-    rows = []
-    metric_cols = [c for c in frame.columns
-                   if c in METRIC_NAMES or any(c == f"{m}_j{j}" for m in METRIC_NAMES
-                                               for j in (1, 2, 3, 4, 5, 6))]
-    for key, g in frame.groupby(keys, sort=False):
-        row = dict(zip(keys, key if isinstance(key, tuple) else (key,), strict=True))
-        row["runs"] = len(g)
-        row["diverged"] = int((g["status"] != "ok").sum())
-        ok = g[g["status"] == "ok"]
-        for c in metric_cols:
-            v = ok[c].to_numpy(dtype=float)
-            row[c] = float(np.mean(v)) if len(v) else math.nan
-            row[f"{c}_std"] = float(np.std(v)) if len(v) else math.nan
-        rows.append(row)
-    return pd.DataFrame(rows)
 
 
 def run(name: str, settings: dict, overrides=(), output_dir="results", log=print):
     """Run the comparison study into ``output_dir``; returns a StudyOutcome."""
     from aofstsm.engine import simulate_batch
-    from aofstsm.study.runner import StudyOutcome, write_parquet, write_text
+    from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
     from aofstsm.tuning import apply_params, tune, write_pareto
+    from aofstsm.tuning import mean_std as _mean_std
 
     start = time.perf_counter()
     out = Path(output_dir)
-    cases = [Case(*c) for c in itertools.product(
-        settings["controllers"], settings["feedback"], settings["noise"])]
+    cases = [
+        Case(*c)
+        for c in itertools.product(settings["controllers"], settings["feedback"], settings["noise"])
+    ]
     n_trials, batch = int(settings["n_trials"]), int(settings["batch_size"])
     heldout = [int(s) for s in settings["heldout_seeds"]]
     bases, objectives = {}, {}
@@ -123,29 +120,53 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     for case in cases:
         obj = objectives[case]
         if case.noise != "none":
-            obj = ob.from_app({**obj.__dict__, "seeds": list(settings["tuning_seeds"]),
-                               "aggregate": settings.get("aggregate", "mean"),
-                               "k": float(settings.get("k", 1.0))})
+            obj = ob.from_app(
+                {
+                    **obj.__dict__,
+                    "seeds": list(settings["tuning_seeds"]),
+                    "aggregate": settings.get("aggregate", "mean"),
+                    "k": float(settings.get("k", 1.0)),
+                }
+            )
         t0 = time.perf_counter()
         stale = _parts(out / "trials" / case.name)
-        study, trials = tune(bases[case], space_of(settings, case), obj, n_trials,
-                             batch_size=batch, sampler=settings.get("sampler", "tpe"),
-                             seed=int(settings["seed"]), root=out / "trials" / case.name)
+        study, trials = tune(
+            bases[case],
+            space_of(settings, case),
+            obj,
+            n_trials,
+            batch_size=batch,
+            sampler=settings.get("sampler", "tpe"),
+            seed=int(settings["seed"]),
+            root=out / "trials" / case.name,
+        )
         wall = time.perf_counter() - t0
         _remove(stale)  # a rerun replaces the case's trials (once the new ones are written)
         best = study.best_trial
         tuned[case] = apply_params(bases[case], best.params)
-        feasible = int(np.sum([t.value is not None and t.value < obj.penalty
-                               for t in study.trials]))
-        log(f"{name}: {case.label}: {n_trials} trials in {wall:.1f} s, best {best.value:.4g} "
-            f"({feasible} feasible)")
-        tuned_rows.append({"case": case.name, "label": case.label, **case.__dict__,
-                           "best_trial": best.number, "best_value": best.value,
-                           "feasible_trials": feasible, "trials": n_trials,
-                           "runs": trials.attrs["timing"]["runs"], "wall_s": wall,
-                           "sampler_s": trials.attrs["timing"]["sampler_s"],
-                           "kernel_s": trials.attrs["timing"]["kernel_s"],
-                           "params": json.dumps(best.params)})
+        feasible = int(
+            np.sum([t.value is not None and t.value < obj.penalty for t in study.trials])
+        )
+        log(
+            f"{name}: {case.label}: {n_trials} trials in {wall:.1f} s, best {best.value:.4g} "
+            f"({feasible} feasible)"
+        )
+        tuned_rows.append(
+            {
+                "case": case.name,
+                "label": case.label,
+                **case.__dict__,
+                "best_trial": best.number,
+                "best_value": best.value,
+                "feasible_trials": feasible,
+                "trials": n_trials,
+                "runs": trials.attrs["timing"]["runs"],
+                "wall_s": wall,
+                "sampler_s": trials.attrs["timing"]["sampler_s"],
+                "kernel_s": trials.attrs["timing"]["kernel_s"],
+                "params": json.dumps(best.params),
+            }
+        )
     tuning_wall = time.perf_counter() - start
     # 2. held-out evaluation of printed and tuned gains, one kernel call
     runs = []
@@ -156,8 +177,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     claim1 = tuned.get(Case("aofstsm", "state", "none"))
     beta_runs = []
     if claim1 is not None:
-        for gains, c in (("printed", bases[Case("aofstsm", "state", "none")]),
-                         ("tuned", claim1)):
+        for gains, c in (("printed", bases[Case("aofstsm", "state", "none")]), ("tuned", claim1)):
             for beta in (0.1, 0.5, 0.99):
                 beta_runs.append((gains, beta, c.replace(**{"controller.beta": beta})))
     t0 = time.perf_counter()
@@ -167,8 +187,9 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     writer = dataset.DatasetWriter(out / "heldout", {"aofstsm.study": json.dumps(name)})
     records, now = [], time.time()
     for job, ((case, gains, c), r) in enumerate(zip(runs, results, strict=False)):
-        rec = dataset.Record(job, dataset.run_id(c), [case.name, gains, f"seed={c.seed}"], c, r,
-                             None, now)
+        rec = dataset.Record(
+            job, dataset.run_id(c), [case.name, gains, f"seed={c.seed}"], c, r, None, now
+        )
         writer.add(rec)
         records.append(rec)
     writer.close()
@@ -184,18 +205,24 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     table["status"] = np.where(table["diverged"] == 0, "ok", "diverged")
     by_case = {r["case"]: r for r in tuned_rows}
     table["params"] = [
-        by_case[c]["params"] if g == "tuned" else "" for c, g in zip(table["case"],
-                                                                    table["gains"], strict=True)
-    ]
-    table["gains_config"] = [
-        json.dumps({k: _plain(v) for k, v in _gains(bases[info[c]] if g == "printed"
-                                                     else tuned[info[c]]).items()})
+        by_case[c]["params"] if g == "tuned" else ""
         for c, g in zip(table["case"], table["gains"], strict=True)
     ]
-    beta_table = pd.DataFrame([
-        {"gains": g, "beta": b, "status": r.status, **r.summary()}
-        for (g, b, _), r in zip(beta_runs, results[len(runs):], strict=True)
-    ])
+    table["gains_config"] = [
+        json.dumps(
+            {
+                k: _plain(v)
+                for k, v in _gains(bases[info[c]] if g == "printed" else tuned[info[c]]).items()
+            }
+        )
+        for c, g in zip(table["case"], table["gains"], strict=True)
+    ]
+    beta_table = pd.DataFrame(
+        [
+            {"gains": g, "beta": b, "status": r.status, **r.summary()}
+            for (g, b, _), r in zip(beta_runs, results[len(runs) :], strict=True)
+        ]
+    )
     # 3. claims
     claims = claim_table(table, beta_table)
     # 4. Pareto fronts
@@ -206,32 +233,65 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         for feedback, noise in p_set.get("cases", []):
             case = Case(controller, feedback, noise)
             base = bases.get(case) or base_config(name, case, overrides)[0]
-            obj = ob.from_app({**objectives.get(case, ob.ObjectiveConfig()).__dict__,
-                               "metric": ["rmse_after", "chattering"],
-                               "direction": ["minimize", "minimize"], "seeds": None})
-            study, trials = tune(base, space_of(settings, case), obj, int(p_set["n_trials"]),
-                                 batch_size=batch, sampler=p_set.get("sampler", "tpe"),
-                                 seed=int(settings["seed"]))
-            paths, front = write_pareto(trials, obj.metrics, obj.directions, out / "pareto",
-                                        name=case.name, penalty=obj.penalty,
-                                        label=f"{case.label}: Pareto front")
-            pareto_rows.append({"case": case.name, "label": case.label, "front": len(front),
-                                "trials": int(p_set["n_trials"]),
-                                "min_rmse_after": float(front["rmse_after"].min())
-                                if len(front) else math.nan,
-                                "min_chattering": float(front["chattering"].min())
-                                if len(front) else math.nan})
+            obj = ob.from_app(
+                {
+                    **objectives.get(case, ob.ObjectiveConfig()).__dict__,
+                    "metric": ["rmse_after", "chattering"],
+                    "direction": ["minimize", "minimize"],
+                    "seeds": None,
+                }
+            )
+            study, trials = tune(
+                base,
+                space_of(settings, case),
+                obj,
+                int(p_set["n_trials"]),
+                batch_size=batch,
+                sampler=p_set.get("sampler", "tpe"),
+                seed=int(settings["seed"]),
+            )
+            paths, front = write_pareto(
+                trials,
+                obj.metrics,
+                obj.directions,
+                out / "pareto",
+                name=case.name,
+                penalty=obj.penalty,
+                label=f"{case.label}: Pareto front",
+            )
+            pareto_rows.append(
+                {
+                    "case": case.name,
+                    "label": case.label,
+                    "front": len(front),
+                    "trials": int(p_set["n_trials"]),
+                    "min_rmse_after": float(front["rmse_after"].min()) if len(front) else math.nan,
+                    "min_chattering": float(front["chattering"].min()) if len(front) else math.nan,
+                }
+            )
     pareto_wall = time.perf_counter() - t0
     wall = time.perf_counter() - start
     meta = {
-        "study": name, "overrides": list(overrides), "n_trials": n_trials, "batch_size": batch,
-        "sampler": settings.get("sampler", "tpe"), "seed": settings["seed"],
-        "tuning_seeds": settings["tuning_seeds"], "heldout_seeds": heldout,
-        "aggregate": settings.get("aggregate", "mean"), "k": settings.get("k", 1.0),
-        "objective": objectives[cases[0]].__dict__, "wall_s": wall, "tuning_s": tuning_wall,
-        "heldout_s": heldout_wall, "pareto_s": pareto_wall, "cases": len(cases),
-        "pareto": p_set, "controllers": list(settings["controllers"]),
-        "feedback": list(settings["feedback"]), "noise": list(settings["noise"]),
+        "study": name,
+        "overrides": list(overrides),
+        "n_trials": n_trials,
+        "batch_size": batch,
+        "sampler": settings.get("sampler", "tpe"),
+        "seed": settings["seed"],
+        "tuning_seeds": settings["tuning_seeds"],
+        "heldout_seeds": heldout,
+        "aggregate": settings.get("aggregate", "mean"),
+        "k": settings.get("k", 1.0),
+        "objective": objectives[cases[0]].__dict__,
+        "wall_s": wall,
+        "tuning_s": tuning_wall,
+        "heldout_s": heldout_wall,
+        "pareto_s": pareto_wall,
+        "cases": len(cases),
+        "pareto": p_set,
+        "controllers": list(settings["controllers"]),
+        "feedback": list(settings["feedback"]),
+        "noise": list(settings["noise"]),
         "command_line": " ".join(["python experiments/tuned_comparison.py", *overrides]),
     }
     files = [
@@ -242,14 +302,17 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         write_parquet(pd.DataFrame(pareto_rows), out / "pareto.parquet", meta),
     ]
     files.append(write_text(report(out), out / "REPORT.md"))
-    log(f"{name}: {len(cases)} cases x {n_trials} trials, held-out {len(heldout)} seeds; "
-        f"{wall:.1f} s -> {out}")
+    log(
+        f"{name}: {len(cases)} cases x {n_trials} trials, held-out {len(heldout)} seeds; "
+        f"{wall:.1f} s -> {out}"
+    )
     return StudyOutcome(name, table, files)
 
 
 def _parts(root: Path) -> list[Path]:
-    return [p for kind in (dataset.SUMMARY, dataset.TIMESERIES)
-            for p in dataset.part_files(root, kind)]
+    return [
+        p for kind in (dataset.SUMMARY, dataset.TIMESERIES) for p in dataset.part_files(root, kind)
+    ]
 
 
 def _remove(paths) -> None:
@@ -289,48 +352,78 @@ def claim_table(table: pd.DataFrame, beta_table: pd.DataFrame) -> pd.DataFrame:
         if len(b):
             best = {c: b[c].idxmin() for c in ("rmse_after", "rmse_after_j1", "rmse_after_j2")}
             holds = all(v == 0.99 for v in best.values()) and (b["status"] == "ok").all()
-            verdict = "holds" if holds else (
-                "holds only overall" if best["rmse_after"] == 0.99 else "does not hold")
-            rows.append({"claim": 1, "gains": gains, "setting": "SF, no noise",
-                         "holds": bool(holds), "verdict": verdict,
-                         "detail": "; ".join(f"β = {beta}: {b.loc[beta, 'rmse_after']:.3g}"
-                                             for beta in b.index)
-                         + f" (best β overall / joint 1 / joint 2: {best['rmse_after']} / "
-                         f"{best['rmse_after_j1']} / {best['rmse_after_j2']})"})
+            verdict = (
+                "holds"
+                if holds
+                else ("holds only overall" if best["rmse_after"] == 0.99 else "does not hold")
+            )
+            rows.append(
+                {
+                    "claim": 1,
+                    "gains": gains,
+                    "setting": "SF, no noise",
+                    "holds": bool(holds),
+                    "verdict": verdict,
+                    "detail": "; ".join(
+                        f"β = {beta}: {b.loc[beta, 'rmse_after']:.3g}" for beta in b.index
+                    )
+                    + f" (best β overall / joint 1 / joint 2: {best['rmse_after']} / "
+                    f"{best['rmse_after_j1']} / {best['rmse_after_j2']})",
+                }
+            )
         t = table[table["gains"] == gains]
         for feedback in ("state", "output"):
             for noise, claim in (("none", 2), ("paper", 3)):
-                sel = t[(t["feedback"] == feedback) & (t["noise"] == noise)].set_index(
-                    "controller")
+                sel = t[(t["feedback"] == feedback) & (t["noise"] == noise)].set_index("controller")
                 if "aofstsm" not in sel.index or "fonftsm" not in sel.index:
                     continue
                 p, f = sel.loc["aofstsm"], sel.loc["fonftsm"]
                 setting = f"{PRETTY[feedback]}, {PRETTY[noise]}"
                 if f["diverged"] == f["runs"]:
-                    rows.append({"claim": claim, "gains": gains, "setting": setting,
-                                 "holds": p["diverged"] == 0,
-                                 "detail": "every FONFTSM run diverged"
-                                 + ("" if p["diverged"] == 0 else "; so did AOFSTSM's")})
+                    rows.append(
+                        {
+                            "claim": claim,
+                            "gains": gains,
+                            "setting": setting,
+                            "holds": p["diverged"] == 0,
+                            "detail": "every FONFTSM run diverged"
+                            + ("" if p["diverged"] == 0 else "; so did AOFSTSM's"),
+                        }
+                    )
                     continue
                 if p["diverged"] == p["runs"]:
-                    rows.append({"claim": claim, "gains": gains, "setting": setting,
-                                 "holds": False, "detail": "every AOFSTSM run diverged"})
+                    rows.append(
+                        {
+                            "claim": claim,
+                            "gains": gains,
+                            "setting": setting,
+                            "holds": False,
+                            "detail": "every AOFSTSM run diverged",
+                        }
+                    )
                     continue
                 faster = all(_conv(p, j) < _conv(f, j) for j in (1, 2))
                 ratio = f["chattering"] / p["chattering"]
                 calmer = ratio > (10.0 if claim == 3 else 1.0)
-                rows.append({
-                    "claim": claim, "gains": gains, "setting": setting,
-                    "holds": bool(calmer if claim == 3 else (faster and calmer)),
-                    "detail": (
-                        f"convergence j1/j2: AOFSTSM {_conv(p, 1):.3g}/{_conv(p, 2):.3g} s, "
-                        f"FONFTSM {_conv(f, 1):.3g}/{_conv(f, 2):.3g} s "
-                        f"({'faster' if faster else 'not faster'}); chattering FONFTSM / "
-                        f"AOFSTSM = {ratio:.3g}"
-                        + (f"; FONFTSM diverged {f['diverged']}/{f['runs']}"
-                           if f["diverged"] else "")
-                    ),
-                })
+                rows.append(
+                    {
+                        "claim": claim,
+                        "gains": gains,
+                        "setting": setting,
+                        "holds": bool(calmer if claim == 3 else (faster and calmer)),
+                        "detail": (
+                            f"convergence j1/j2: AOFSTSM {_conv(p, 1):.3g}/{_conv(p, 2):.3g} s, "
+                            f"FONFTSM {_conv(f, 1):.3g}/{_conv(f, 2):.3g} s "
+                            f"({'faster' if faster else 'not faster'}); chattering FONFTSM / "
+                            f"AOFSTSM = {ratio:.3g}"
+                            + (
+                                f"; FONFTSM diverged {f['diverged']}/{f['runs']}"
+                                if f["diverged"]
+                                else ""
+                            )
+                        ),
+                    }
+                )
     frame = pd.DataFrame(rows)
     if "verdict" not in frame:
         frame["verdict"] = None
@@ -396,13 +489,36 @@ def report(out, command: str | None = None) -> str:
     tuning = pd.read_parquet(out / "tuning.parquet")
     claims = claim_table(table, pd.read_parquet(out / "claim1_beta.parquet"))
     pareto = pd.read_parquet(out / "pareto.parquet")
-    meta = {k.decode(): v.decode() for k, v in
-            (pq.read_schema(out / "tuned.parquet").metadata or {}).items()}
-    m = {k[len("aofstsm."):]: json.loads(v) for k, v in meta.items()
-         if k.startswith("aofstsm.") and k[len("aofstsm."):] in (
-             "n_trials", "batch_size", "sampler", "seed", "tuning_seeds", "heldout_seeds",
-             "aggregate", "k", "objective", "wall_s", "tuning_s", "heldout_s", "pareto_s",
-             "cases", "pareto", "controllers", "feedback", "noise")}
+    meta = {
+        k.decode(): v.decode()
+        for k, v in (pq.read_schema(out / "tuned.parquet").metadata or {}).items()
+    }
+    m = {
+        k[len("aofstsm.") :]: json.loads(v)
+        for k, v in meta.items()
+        if k.startswith("aofstsm.")
+        and k[len("aofstsm.") :]
+        in (
+            "n_trials",
+            "batch_size",
+            "sampler",
+            "seed",
+            "tuning_seeds",
+            "heldout_seeds",
+            "aggregate",
+            "k",
+            "objective",
+            "wall_s",
+            "tuning_s",
+            "heldout_s",
+            "pareto_s",
+            "cases",
+            "pareto",
+            "controllers",
+            "feedback",
+            "noise",
+        )
+    }
     for key in ("controller", "feedback", "noise"):  # older runs kept only the table
         m.setdefault(key + ("s" if key == "controller" else ""), list(dict.fromkeys(table[key])))
     versions = json.loads(meta.get("aofstsm.versions", "{}"))
@@ -441,14 +557,19 @@ def report(out, command: str | None = None) -> str:
         "| claim | setting | printed gains | tuned gains |",
         "|---|---|---|---|",
     ]
-    names = {1: "β = 0.99 tracks best", 2: "AOFSTSM converges faster, chatters less than "
-             "FONFTSM", 3: "under noise AOFSTSM chatters ≥ 10× less than FONFTSM"}
+    names = {
+        1: "β = 0.99 tracks best",
+        2: "AOFSTSM converges faster, chatters less than FONFTSM",
+        3: "under noise AOFSTSM chatters ≥ 10× less than FONFTSM",
+    }
     for (claim, setting), g in claims.groupby(["claim", "setting"], sort=False):
         cell = {}
         for _, r in g.iterrows():
             cell[r["gains"]] = f"**{r['verdict']}**: {r['detail']}"
-        lines.append(f"| {claim}. {names[claim]} | {setting} | {cell.get('printed', '–')} | "
-                     f"{cell.get('tuned', '–')} |")
+        lines.append(
+            f"| {claim}. {names[claim]} | {setting} | {cell.get('printed', '–')} | "
+            f"{cell.get('tuned', '–')} |"
+        )
     lines += [
         "",
         "Claims 2–3 under tuned gains are verdicts on the RMSE-optimal gains of each controller:"
@@ -458,16 +579,31 @@ def report(out, command: str | None = None) -> str:
         "dominates the other's.",
     ]
     lines += ["", "## Tuned gains and held-out metrics (mean ± std)", ""]
-    cols = ["rmse_after", "rmse_after_j1", "rmse_after_j2", "max_abs_e_after",
-            "convergence_time", "chattering", "control_effort", "peak_torque"]
+    cols = [
+        "rmse_after",
+        "rmse_after_j1",
+        "rmse_after_j2",
+        "max_abs_e_after",
+        "convergence_time",
+        "chattering",
+        "control_effort",
+        "peak_torque",
+    ]
     lines.append("| case | gains | diverged | " + " | ".join(cols) + " |")
     lines.append("|---|---|---|" + "---|" * len(cols))
     for _, r in table.iterrows():
-        lines.append(f"| {r['label']} | {r['gains']} | {r['diverged']}/{r['runs']} | "
-                     + " | ".join(_pm(r, c) for c in cols) + " |")
-    lines += ["", "Gains of each row (`tuned.parquet`, column `gains_config`; N, L per joint):",
-              "", "| case | gains | N | k1 | k2 | k̄1 | k̄2 | β | ν | γ1 | ρ | L |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {r['label']} | {r['gains']} | {r['diverged']}/{r['runs']} | "
+            + " | ".join(_pm(r, c) for c in cols)
+            + " |"
+        )
+    lines += [
+        "",
+        "Gains of each row (`tuned.parquet`, column `gains_config`; N, L per joint):",
+        "",
+        "| case | gains | N | k1 | k2 | k̄1 | k̄2 | β | ν | γ1 | ρ | L |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
 
     def g(v):
         if isinstance(v, list):
@@ -481,31 +617,49 @@ def report(out, command: str | None = None) -> str:
             f"| {r['label']} | {r['gains']} | {g(gc['N'])} | {g(gc['k1'])} | {g(gc['k2'])} | "
             f"{g(gc['k1_bar'])} | {g(gc['k2_bar'])} | {g(gc['beta'])} | {g(gc['nu'])} | "
             f"{g(gc['gamma1']) if fon else '–'} | {g(gc['rho']) if fon else '–'} | "
-            f"{g(gc.get('L'))} |")
-    lines += ["", "## Tuning runs", "",
-              "| case | best score | feasible trials | runs | wall [s] | sampler [s] |",
-              "|---|---|---|---|---|---|"]
+            f"{g(gc.get('L'))} |"
+        )
+    lines += [
+        "",
+        "## Tuning runs",
+        "",
+        "| case | best score | feasible trials | runs | wall [s] | sampler [s] |",
+        "|---|---|---|---|---|---|",
+    ]
     for _, r in tuning.iterrows():
-        lines.append(f"| {r['label']} | {r['best_value']:.4g} | {r['feasible_trials']}/"
-                     f"{r['trials']} | {r['runs']} | {r['wall_s']:.1f} | {r['sampler_s']:.1f} |")
+        lines.append(
+            f"| {r['label']} | {r['best_value']:.4g} | {r['feasible_trials']}/"
+            f"{r['trials']} | {r['runs']} | {r['wall_s']:.1f} | {r['sampler_s']:.1f} |"
+        )
     fon_of = tuning[(tuning["controller"] == "fonftsm") & (tuning["feedback"] == "output")]
     held = table[table["gains"] == "tuned"].set_index("case")
     if len(fon_of):
-        lines += ["", "**FONFTSM in output feedback.** " + "; ".join(
-            f"{r['label']}: {r['feasible_trials']} of {r['trials']} trials feasible (finite, "
-            f"within the torque limit), best score {r['best_value']:.4g}; its tuned gains "
-            f"diverge on {held.loc[r['case'], 'diverged']} of {held.loc[r['case'], 'runs']} "
-            "held-out seeds"
-            for _, r in fon_of.iterrows())
+        lines += [
+            "",
+            "**FONFTSM in output feedback.** "
+            + "; ".join(
+                f"{r['label']}: {r['feasible_trials']} of {r['trials']} trials feasible (finite, "
+                f"within the torque limit), best score {r['best_value']:.4g}; its tuned gains "
+                f"diverge on {held.loc[r['case'], 'diverged']} of {held.loc[r['case'], 'runs']} "
+                "held-out seeds"
+                for _, r in fon_of.iterrows()
+            )
             + ". A best score ≥ p means no trial in the search space was stable within the "
-            "torque limit (evidence: `trials/<case>/`, every trial's status and t_stop)."]
+            "torque limit (evidence: `trials/<case>/`, every trial's status and t_stop).",
+        ]
     if len(pareto):
-        lines += ["", "## Pareto fronts: RMSE after 1 s vs chattering", "",
-                  "| case | trials | front size | min RMSE after 1 s | min chattering |",
-                  "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Pareto fronts: RMSE after 1 s vs chattering",
+            "",
+            "| case | trials | front size | min RMSE after 1 s | min chattering |",
+            "|---|---|---|---|---|",
+        ]
         for _, r in pareto.iterrows():
-            lines.append(f"| {r['label']} | {r['trials']} | {r['front']} | "
-                         f"{r['min_rmse_after']:.3g} | {r['min_chattering']:.3g} |")
+            lines.append(
+                f"| {r['label']} | {r['trials']} | {r['front']} | "
+                f"{r['min_rmse_after']:.3g} | {r['min_chattering']:.3g} |"
+            )
         lines += ["", *front_lines(out, pareto), ""]
         lines += [f"![{r['case']}](pareto/{r['case']}.png)" for _, r in pareto.iterrows()]
     lines.append("")

@@ -14,16 +14,19 @@ and :func:`job_return` (the launcher's trials and return values), :func:`pareto_
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from aofstsm import dataset
 from aofstsm import objective as objective_mod
 from aofstsm.config import ConfigError, RunConfig, validate
+from aofstsm.metrics import METRIC_NAMES
 from aofstsm.objective import ObjectiveConfig
 
 _INDEXED = re.compile(r"^(?P<key>[\w.]+)\[(?P<index>\d+)\]$")
@@ -233,14 +236,40 @@ def tune(
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # no line per trial
     try:
-        return _tune(optuna, simulate_batch, base, dists, obj, int(n_trials), int(batch_size),
-                     sampler, seed, storage, study_name, threads, root)
+        return _tune(
+            optuna,
+            simulate_batch,
+            base,
+            dists,
+            obj,
+            int(n_trials),
+            int(batch_size),
+            sampler,
+            seed,
+            storage,
+            study_name,
+            threads,
+            root,
+        )
     finally:
         optuna.logging.set_verbosity(verbosity)
 
 
-def _tune(optuna, simulate_batch, base, dists, obj, n_trials, batch_size, sampler, seed,
-          storage, study_name, threads, root):
+def _tune(
+    optuna,
+    simulate_batch,
+    base,
+    dists,
+    obj,
+    n_trials,
+    batch_size,
+    sampler,
+    seed,
+    storage,
+    study_name,
+    threads,
+    root,
+):
     study = optuna.create_study(
         directions=obj.directions,
         sampler=make_sampler(sampler, seed, batch_size),
@@ -325,7 +354,6 @@ def evaluate(configs, seeds=tuple(range(100, 110)), *, threads=None):
     """
     import pandas as pd
 
-    from aofstsm.comparison import _mean_std
     from aofstsm.engine import simulate_batch
 
     if isinstance(configs, RunConfig):
@@ -333,12 +361,16 @@ def evaluate(configs, seeds=tuple(range(100, 110)), *, threads=None):
     elif not isinstance(configs, Mapping):
         configs = {f"config {i}": c for i, c in enumerate(configs)}
     seeds = [int(s) for s in seeds]
-    runs = [(label, validate(c).replace(seed=s, **{"output.timeseries": False}))
-            for label, c in configs.items() for s in seeds]
+    runs = [
+        (label, validate(c).replace(seed=s, **{"output.timeseries": False}))
+        for label, c in configs.items()
+        for s in seeds
+    ]
     batch = simulate_batch([c for _, c in runs], threads=threads)
-    frame = pd.DataFrame([{"label": label, **r.summary()}
-                          for (label, _), r in zip(runs, batch, strict=True)])
-    return _mean_std(frame, ["label"])
+    frame = pd.DataFrame(
+        [{"label": label, **r.summary()} for (label, _), r in zip(runs, batch, strict=True)]
+    )
+    return mean_std(frame, ["label"])
 
 
 def trials_frame(records: Sequence[dataset.Record], study, obj: ObjectiveConfig):
@@ -426,3 +458,25 @@ def write_pareto(
     tmp.replace(png)
     paths.append(png)
     return paths, front
+
+
+def mean_std(frame: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """Per group: every metric's mean and std over seeds, runs and diverged runs."""
+    rows = []
+    metric_cols = [
+        c
+        for c in frame.columns
+        if c in METRIC_NAMES
+        or any(c == f"{m}_j{j}" for m in METRIC_NAMES for j in (1, 2, 3, 4, 5, 6))
+    ]
+    for key, g in frame.groupby(keys, sort=False):
+        row = dict(zip(keys, key if isinstance(key, tuple) else (key,), strict=True))
+        row["runs"] = len(g)
+        row["diverged"] = int((g["status"] != "ok").sum())
+        ok = g[g["status"] == "ok"]
+        for c in metric_cols:
+            v = ok[c].to_numpy(dtype=float)
+            row[c] = float(np.mean(v)) if len(v) else math.nan
+            row[f"{c}_std"] = float(np.std(v)) if len(v) else math.nan
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import json
-import os
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
-import pyarrow as pa
 
 from aofstsm import dataset
 from aofstsm._version import __version__
@@ -18,6 +15,7 @@ from aofstsm.engine import simulate_batch
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
+from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
 from aofstsm.study.tables import MD_COLUMNS, markdown_table
 
 #: Columns of the metrics table (SPEC §8), overall values; per-joint RMSE follows.
@@ -29,32 +27,6 @@ TABLE_METRICS = (
     "control_effort",
     "peak_torque",
 )
-
-
-@dataclass
-class StudyOutcome:
-    """What a study produced: its table and the files it wrote."""
-
-    name: str
-    table: pd.DataFrame
-    files: list[Path] = field(default_factory=list)
-    children: list[StudyOutcome] = field(default_factory=list)
-
-
-def write_parquet(frame: pd.DataFrame, path: Path, metadata: dict | None = None) -> Path:
-    """Write a table atomically (:func:`aofstsm.dataset.write_part`) with provenance metadata."""
-    table = pa.Table.from_pandas(frame, preserve_index=False)
-    extra = {f"aofstsm.{k}": json.dumps(v, default=str) for k, v in (metadata or {}).items()}
-    meta = {**(table.schema.metadata or {}), **dataset.provenance(extra)}
-    return dataset.write_part(table.replace_schema_metadata(meta), path.parent, path.name)
-
-
-def write_text(text: str, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
 
 
 def metrics_table(name: str, runs, results) -> pd.DataFrame:
