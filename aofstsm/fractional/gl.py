@@ -80,6 +80,26 @@ def _dot(w, buf, start, m):
     return (a0 + a1) + (a2 + a3)
 
 
+@njit(inline="always")
+def _dot_at(a, a_start, b, b_start, n_terms):
+    """Σ_{j<n_terms} a[a_start + j] b[b_start + j], four partial sums as in :func:`_dot`."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    j = 0
+    while j + 4 <= n_terms:
+        a0 += a[a_start + j] * b[b_start + j]
+        a1 += a[a_start + j + 1] * b[b_start + j + 1]
+        a2 += a[a_start + j + 2] * b[b_start + j + 2]
+        a3 += a[a_start + j + 3] * b[b_start + j + 3]
+        j += 4
+    while j < n_terms:
+        a0 += a[a_start + j] * b[b_start + j]
+        j += 1
+    return (a0 + a1) + (a2 + a3)
+
+
 @njit
 def buffer_length(kind, n_steps, window_length, n_exact, n_terms):
     """Length of one joint's history buffer for a memory kind.
@@ -154,13 +174,13 @@ def memory_step(
         for i in range(n):
             # The slot x_k overwrites holds x_{k−K} (zero while k < K): it enters the tail now.
             leaving = hist[i, pos]
-            tail = 0.0
+            # Two passes, because the state update has no carried dependency (it vectorizes)
+            # while the tail sum is a reduction (four accumulators in _dot_at).
             for j in range(n_terms):
-                u = coef[j] * hist[i, states + j] + leaving
-                hist[i, states + j] = u
-                tail += coef[n_terms + j] * u
+                hist[i, states + j] = coef[j] * hist[i, states + j] + leaving
             hist[i, pos] = x[i]
             hist[i, pos + n_exact] = x[i]
+            tail = _dot_at(coef, n_terms, hist[i], states, n_terms)
             value = scale_int * (_dot(w_int, hist[i], pos, m) + tail)
             out_int[i] = value
             # Exact for the approximated sum too: it is a convolution with fixed weights.

@@ -34,9 +34,9 @@ import numpy as np
 from aofstsm._jit import njit
 
 #: Slowest decay rate, in units of 1 / (N − K).
-SOE_RATE_LOW = 0.2
+SOE_RATE_LOW = 0.1
 #: Fastest decay rate, in units of 1 / K.
-SOE_RATE_HIGH = 8.0
+SOE_RATE_HIGH = 24.0
 #: Lags fitted one by one before the log-spaced sample starts.
 _DENSE_LAGS = 128
 _LOG_LAGS = 600
