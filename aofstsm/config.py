@@ -165,15 +165,18 @@ class ObserverConfig:
 class MemoryConfig:
     """Grünwald–Letnikov memory (SPEC §5)."""
 
-    kind: str = "full"
+    #: "soe" (the default: O(1) per step, within ~1e-11 of the direct full GL sum, see
+    #: :mod:`aofstsm.fractional.soe`), "full" (the direct sum, the reference) or "window".
+    kind: str = "soe"
     #: Ring-buffer length L for kind "window" (m = L − 1).
     window_length: int = 1000
     #: "riemann_liouville" (SPEC default) or "caputo" (subtract x(0) first).
     definition: str = "riemann_liouville"
-    #: Exact GL weights K for kind "soe" (SPEC §5).
-    soe_exact: int = 64
-    #: Decaying exponentials M fitted to the weight tail j >= K for kind "soe" (SPEC §5).
-    soe_terms: int = 20
+    #: Exact GL weights K for kind "soe" (docs/model.md §5).
+    soe_exact: int = 32
+    #: Decaying exponentials M fitted to the weight tail j >= K for kind "soe" (docs/model.md
+    #: §5); 44 keeps the fitted weights within 1e-11 relative for horizons up to 1e5 steps.
+    soe_terms: int = 44
 
 
 @dataclass(frozen=True)

@@ -1,52 +1,138 @@
-"""SOE memory (SPEC §5) against full memory: weights, the operator on the controller's own
-signal, closed-loop metrics, and the fit cache."""
+"""SOE memory, the default (docs/model.md §5), against the direct full GL sum: the fitted
+weights against the exact ones, both operators on closed-loop signals (Riemann–Liouville and
+Caputo, T = 10 and 100 s), closed-loop metrics, and the fit cache.
+
+Error measure, written down once: for an operator output ``y`` (D^{β−1} x or D^β x of one
+joint) over a run, ``relative_sup_error(y, y_direct) = max_k |y_k − y_direct_k| / max_k
+|y_direct_k|``, where ``y_direct`` is the direct sum ``h^{−α} Σ_{j=0}^{k} w_j^{(α)} x_{k−j}``
+with each operator's own weights (D^β does not go through the identity here).
+"""
 
 import numpy as np
 import pytest
+from numba import njit, prange
 
 import aofstsm
 from aofstsm import RunConfig
+from aofstsm.config import MemoryConfig
 from aofstsm.fractional.gl import SOE, buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.fractional.soe import gl_weights_np, soe_fit, soe_weight_error
 
-K, M = 64, 20
+K, M = MemoryConfig().soe_exact, MemoryConfig().soe_terms
 NO_SERIES = aofstsm.OutputConfig(timeseries=False)
+#: The default memory's promise: relative sup error against the direct sum.
+TOLERANCE = 1e-9
 
 
-def full_memory_reference(x, alpha, h):
-    """Full-memory GL operator by FFT convolution (exact up to ~1e-13 of its scale)."""
-    n = x.size
-    w = gl_weights_np(alpha, n)
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-    conv = np.fft.irfft(np.fft.rfft(w, size) * np.fft.rfft(x, size), size)[:n]
-    return h ** (-alpha) * conv
+@njit(cache=True)
+def _direct_at(w, xr, k):
+    """Σ_{j=0}^{k} w_j x_{k−j} with ``xr`` the reversed history (xr[n − 1 − k + j] = x_{k−j})."""
+    base = xr.shape[0] - 1 - k
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    j = 0
+    while j + 4 <= k + 1:
+        a0 += w[j] * xr[base + j]
+        a1 += w[j + 1] * xr[base + j + 1]
+        a2 += w[j + 2] * xr[base + j + 2]
+        a3 += w[j + 3] * xr[base + j + 3]
+        j += 4
+    while j <= k:
+        a0 += w[j] * xr[base + j]
+        j += 1
+    return (a0 + a1) + (a2 + a3)
 
 
-def soe_memory(x, beta, h, n_exact=K, n_terms=M):
-    """Drive memory_step(SOE) sample by sample; returns D^{β−1} x and D^β x, shape (N, n)."""
+@njit(cache=True, parallel=True)
+def direct_gl(x, alpha, h):
+    """The direct full GL sum at every sample, ``h^{−α} Σ_{j=0}^{k} w_j x_{k−j}`` (O(n²)).
+
+    The history is reversed once so that both operands run forwards, four partial sums keep
+    the FMA units busy, and each parallel iteration takes one short and one long sum (k and
+    n − 1 − k) so that the threads get equal work: seconds at n = 1e5 (5e9 products).
+    """
+    n = x.shape[0]
+    w = gl_weights(alpha, n)
+    xr = x[::-1].copy()
+    out = np.empty(n)
+    scale = h ** (-alpha)
+    for p in prange((n + 1) // 2):
+        out[p] = scale * _direct_at(w, xr, p)
+        out[n - 1 - p] = scale * _direct_at(w, xr, n - 1 - p)
+    return out
+
+
+def relative_sup_error(approx, direct):
+    return float(np.max(np.abs(approx - direct)) / np.max(np.abs(direct)))
+
+
+@njit(cache=True)
+def _drive_soe(x, coef, w_int, n_exact, n_terms, beta, h):
     n_steps, n = x.shape
-    coef = np.array(soe_fit(beta - 1.0, n_steps, n_exact, n_terms))
     hist = np.zeros((n, buffer_length(SOE, n_steps, 0, n_exact, n_terms)))
-    w_int = gl_weights(beta - 1.0, weights_length(SOE, n_steps, 0, n_exact))
     prev = np.zeros(n)
     d_int = np.empty((n_steps, n))
     d_der = np.empty((n_steps, n))
     for k in range(n_steps):
         memory_step(
-            SOE, k, x[k], hist, w_int, np.zeros(0), coef, h ** (1 - beta), h**-beta, h, prev,
+            SOE, k, x[k], hist, w_int, w_int[:0], coef, h ** (1 - beta), h**-beta, h, prev,
             d_int[k], d_der[k],
         )  # fmt: skip
     return d_int, d_der
+
+
+def soe_memory(x, beta, h, n_exact=K, n_terms=M):
+    """Drive memory_step(SOE) sample by sample, as the step loop does; returns D^{β−1} x and
+    D^β x, shape (N, n)."""
+    n_steps = x.shape[0]
+    coef = np.array(soe_fit(beta - 1.0, n_steps, n_exact, n_terms))
+    w_int = gl_weights(beta - 1.0, weights_length(SOE, n_steps, 0, n_exact))
+    return _drive_soe(np.ascontiguousarray(x), coef, w_int, n_exact, n_terms, beta, h)
 
 
 def test_gl_weights_np_is_the_jitted_recursion_bit_for_bit():
     np.testing.assert_array_equal(gl_weights_np(-0.37, 5000), gl_weights(-0.37, 5000))
 
 
-@pytest.mark.parametrize("beta", [0.1, 0.5, 0.99])
-@pytest.mark.parametrize("n_steps", [10_001, 100_001])
-def test_fitted_tail_weights_are_close_on_every_lag(beta, n_steps):
-    assert soe_weight_error(beta - 1.0, n_steps, K, M) < 2e-6
+def test_the_default_memory_is_soe():
+    assert RunConfig().memory.kind == "soe"
+
+
+@pytest.mark.parametrize("beta", [0.01, 0.1, 0.5, 0.9, 0.99, 0.999])
+@pytest.mark.parametrize("n_steps", [101, 1_001, 10_001, 100_001])
+def test_fitted_tail_weights_match_the_exact_weights_on_every_lag(beta, n_steps):
+    # Largest relative error |ŵ_j − w_j| / w_j over every lag K ≤ j < N (measured ≤ 3e-12).
+    assert soe_weight_error(beta - 1.0, n_steps, K, M) < 1e-11
+
+
+@pytest.mark.parametrize("beta", [0.1, 0.99])
+def test_fitted_tail_weights_at_a_million_steps(beta):
+    # T = 1000 s at dt = 1 ms: the fit degrades gracefully past its design range (≤ 8e-11).
+    assert soe_weight_error(beta - 1.0, 1_000_001, K, M) < 5e-10
+
+
+def test_the_old_narrow_rate_grid_is_what_limited_the_fit(monkeypatch):
+    # The check can fail: with the fast end of the grid at 8/K (the earlier fit) the same 44
+    # exponentials miss the weights just past the window by orders of magnitude more.
+    import aofstsm.fractional.soe as soe
+
+    monkeypatch.setattr(soe, "SOE_RATE_HIGH", 8.0)
+    soe_fit.cache_clear()
+    try:
+        assert soe_weight_error(-0.01, 100_001, K, M) > 1e-9
+    finally:
+        soe_fit.cache_clear()
+
+
+def test_direct_reference_is_the_gl_sum():
+    # The test's O(n²) reference against the package's own (plain, one-accumulator) sum.
+    x = np.random.default_rng(2).normal(size=3000)
+    for alpha in (-0.7, 0.3):
+        np.testing.assert_allclose(
+            direct_gl(x, alpha, 1e-3), aofstsm.gl_operator(x, alpha, 1e-3), rtol=1e-11, atol=1e-11
+        )
 
 
 def test_short_horizon_needs_no_tail():
@@ -54,41 +140,55 @@ def test_short_horizon_needs_no_tail():
     x = np.random.default_rng(1).normal(size=(K, 2))
     d_int, _ = soe_memory(x, 0.5, 1e-3)
     for i in range(2):
-        np.testing.assert_allclose(
-            d_int[:, i], full_memory_reference(x[:, i], -0.5, 1e-3), rtol=1e-10, atol=1e-12
-        )
+        np.testing.assert_allclose(d_int[:, i], direct_gl(x[:, i], -0.5, 1e-3), rtol=1e-12)
 
 
-@pytest.mark.parametrize("T", [10.0, 100.0])
-@pytest.mark.parametrize("beta", [0.1, 0.5, 0.99])
-def test_operator_matches_full_memory_on_the_controllers_signal(compiled, T, beta):
-    # The controller's own input x = sig(e)^ν from a closed-loop run (SF, no noise: ê = e).
-    config = RunConfig(T=T).replace(**{"controller.beta": beta, "memory.kind": "soe"})
-    run = aofstsm.simulate(config)
-    assert run.status == "ok"
-    nu, h = config.controller.nu, config.dt
-    e = run.signal("e")
-    x = np.sign(e) * np.abs(e) ** nu
+_FULL_RUNS = {}
+
+
+def closed_loop_signal(T, beta):
+    """x = sig(e)^ν of a full-memory closed-loop run (SF, no noise: ê = e), per joint; cached."""
+    key = (T, beta)
+    if key not in _FULL_RUNS:
+        config = RunConfig(T=T).replace(**{"controller.beta": beta, "memory.kind": "full"})
+        run = aofstsm.simulate(config)
+        assert run.status == "ok"
+        e = run.signal("e")
+        _FULL_RUNS[key] = (np.sign(e) * np.abs(e) ** config.controller.nu, config.dt)
+    return _FULL_RUNS[key]
+
+
+# T = 100 s costs seconds per direct sum (5e9 products): the two ends of β, one in each form
+# (every β and both forms at both horizons: python -m benchmarks.memory_accuracy).
+CASES = [(10.0, b, d) for d in ("riemann_liouville", "caputo") for b in (0.1, 0.5, 0.9, 0.99)]
+CASES += [(100.0, 0.1, "riemann_liouville"), (100.0, 0.99, "caputo")]
+
+
+@pytest.mark.parametrize("T, beta, definition", CASES)
+def test_default_memory_matches_the_direct_sum_on_closed_loop_signals(
+    compiled, T, beta, definition
+):
+    x, h = closed_loop_signal(T, beta)
+    if definition == "caputo":
+        x = x - x[0]  # as the step loop does for memory.definition = caputo
     d_int, d_der = soe_memory(x, beta, h)
     for i in range(x.shape[1]):
-        ref_int = full_memory_reference(x[:, i], beta - 1.0, h)
-        ref_der = full_memory_reference(x[:, i], beta, h)
-        err_int = np.max(np.abs(d_int[:, i] - ref_int)) / np.max(np.abs(ref_int))
-        err_der = np.max(np.abs(d_der[:, i] - ref_der)) / np.max(np.abs(ref_der))
-        assert err_int <= 1e-6, (i, err_int)
-        assert err_der <= 1e-6, (i, err_der)
+        err_int = relative_sup_error(d_int[:, i], direct_gl(x[:, i], beta - 1.0, h))
+        err_der = relative_sup_error(d_der[:, i], direct_gl(x[:, i], beta, h))
+        assert err_int <= TOLERANCE, (i, err_int)
+        assert err_der <= TOLERANCE, (i, err_der)
 
 
 @pytest.mark.parametrize("feedback", ["state", "output"])
 @pytest.mark.parametrize("beta", [0.1, 0.5, 0.99])
-def test_closed_loop_metrics_equal_full_memory_to_4_digits(compiled, feedback, beta):
+def test_closed_loop_metrics_equal_full_memory(compiled, feedback, beta):
     config = RunConfig(T=10.0, output=NO_SERIES).replace(
         **{"controller.beta": beta, "observer.feedback": feedback}
     )
-    full = aofstsm.simulate(config)
-    soe = aofstsm.simulate(config, **{"memory.kind": "soe"})
+    full = aofstsm.simulate(config, **{"memory.kind": "full"})
+    soe = aofstsm.simulate(config)
     assert full.status == soe.status == "ok"
-    np.testing.assert_allclose(soe.metrics, full.metrics, rtol=1e-4, atol=0.0)
+    np.testing.assert_allclose(soe.metrics, full.metrics, rtol=1e-6, atol=0.0)
 
 
 def test_fit_is_cached_once_per_distinct_alpha_and_horizon(compiled):

@@ -16,14 +16,16 @@ controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KI
   relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (SPEC §5, checked in the tests with
   :func:`window_truncation_error`). D^β is summed with its own weights, since the identity does
   not hold for a truncated sum.
-- ``soe`` (K exact weights plus M exponentials fitted to the tail j ≥ K, SPEC §5; the fit is in
-  :mod:`aofstsm.fractional.soe`): a doubled ring buffer of the last K samples for the exact part
-  and one state per exponential and joint, ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}``, so a step costs
-  O(K + M) at any horizon. The approximated sum is again one convolution with fixed weights, so
-  the identity ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes
-  from the same history at no extra cost. NOTE: fit error. ≤ ~1e-6 relative on the tail weights
-  for K = 64, M = 20, N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`); the tests bound
-  the operator against full memory on the controller's own signal.
+- ``soe`` (the default; K exact weights plus M exponentials fitted to the tail j ≥ K,
+  docs/model.md §5; the fit is in :mod:`aofstsm.fractional.soe`): a doubled ring buffer of the
+  last K samples for the exact part and one state per exponential and joint,
+  ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}``, so a step costs O(K + M) at any horizon. The
+  approximated sum is again one convolution with fixed weights, so the identity
+  ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes from the same
+  history at no extra cost. NOTE: fit error. With the defaults (K = 32, M = 44) the tail weights
+  are within 3e-12 relative for N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`), and
+  the tests bound both operators against the direct full sum on closed-loop signals (1e-9
+  relative, sup over the run; measured ≤ ~1e-11).
 
 The family contract, written down once, is :func:`memory_step`'s signature; the per-kind sizes
 come from :func:`buffer_length` and :func:`weights_length`, and the per-run coefficient row

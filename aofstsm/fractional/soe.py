@@ -11,18 +11,25 @@ so that the tail sum ``Σ_{j=K}^{k} w_j x_{k−j} ≈ Σ_m b_m U_{m,k}`` with on
 
 The fit (here, above the kernel, once per distinct (α, N, K, M), cached): a fixed geometric grid
 of decay rates ``s_m`` from ``SOE_RATE_LOW / (N − K)`` (slower than the horizon: the nearly
-constant part of the tail) to ``SOE_RATE_HIGH / K`` (as fast as the weights change just past the
-exact window), and the amplitudes ``b_m`` from a linear least-squares fit of the *relative* error
-``(ŵ_j − w_j) / w_j`` on every lag up to 128 plus 600 log-spaced lags up to N − K − 1 (solved by
-:func:`_lstsq`). The
-weights of order α ∈ (−1, 0) are completely monotone in j (they are a Laplace transform,
-``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why a handful of
-exponentials on a geometric grid represents them to ~1e-7 over several decades of lag.
+constant part of the tail) to ``SOE_RATE_HIGH / K`` (fast enough for the weights' steepest
+change, just past the exact window), and the amplitudes ``b_m`` from a linear least-squares fit
+of the *relative* error ``(ŵ_j − w_j) / w_j`` on every lag up to 128 plus 600 log-spaced lags up
+to N − K − 1 (solved by :func:`_lstsq`). The weights of order α ∈ (−1, 0) are completely
+monotone in j: they are the moments ``w_j = ∫_0^1 t^j dμ(t)`` of a positive measure
+(``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why exponentials on a
+geometric grid of rates represent them to near rounding over many decades of lag.
+
+Accuracy of the default (K = 32, M = 44): the largest relative weight error over every lag
+K ≤ j < N is ≤ 3e-12 for N ≤ 1e5 and ≤ 1e-10 for N ≤ 1e6, for β from 0.01 to 0.999
+(:func:`soe_weight_error`, ``tests/test_soe.py``). With the earlier grid (0.2/(N − K) … 8/K)
+the error was set by the fast end: ~1e-6 with 20 terms, ~1e-7 with 40, whatever M; widening the
+grid to 24/K took it to ~1e-12. On closed-loop signals the operator stays within ~1e-11 of the
+direct full GL sum (relative, sup over the run) for D^{β−1} x and D^β x alike.
 
 NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
-cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, 100 ≤ N ≤ 1e5, 0.05 ≤ β ≤ 0.99 is
-~2e4, i.e. ~4e-12 of roundoff in the tail sum. :func:`soe_weight_error` reports the fit's
-largest relative weight error on every lag, and the tests check the operator against full memory.
+cancellation ``Σ|b_m| / |Σ b_m|`` seen for the default over 1e2 ≤ N ≤ 1e6, 0.01 ≤ β ≤ 0.999 is
+~10, i.e. ~1e-15 of roundoff in the tail sum. Past N = 1e6 the error grows (raise
+``memory.soe_terms``; check with :func:`soe_weight_error`).
 """
 
 from __future__ import annotations
@@ -148,12 +155,20 @@ def soe_fit(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> np.ndarra
     return coeffs
 
 
-def soe_tail(coeffs: np.ndarray, n_lags: int) -> np.ndarray:
-    """The fitted tail ``ŵ_{K+d}`` for d = 0 … n_lags − 1 (for reports and tests)."""
+def soe_tail(coeffs: np.ndarray, n_lags: int, chunk: int = 1 << 15) -> np.ndarray:
+    """The fitted tail ``ŵ_{K+d}`` for d = 0 … n_lags − 1 (for reports and tests).
+
+    Evaluated ``chunk`` lags at a time, so that N = 1e6 lags × M terms never sits in memory.
+    """
     n_terms = coeffs.shape[0] // 2
     r, b = coeffs[:n_terms], coeffs[n_terms:]
-    d = np.arange(n_lags, dtype=np.float64)
-    return np.exp(np.outer(d, np.log(np.where(r > 0, r, 1.0)))) @ np.where(r > 0, b, 0.0)
+    log_r = np.log(np.where(r > 0, r, 1.0))
+    b = np.where(r > 0, b, 0.0)
+    out = np.empty(n_lags)
+    for start in range(0, n_lags, chunk):
+        d = np.arange(start, min(start + chunk, n_lags), dtype=np.float64)
+        out[start : start + d.size] = np.exp(np.outer(d, log_r)) @ b
+    return out
 
 
 def soe_weight_error(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> float:

@@ -1,6 +1,7 @@
-# Full Grünwald-Letnikov memory: the reference (SPEC §5).
+# Full Grünwald-Letnikov memory: the direct sum over the whole history, O(k) per step; the
+# reference the default (soe) is tested against (docs/model.md §5).
 kind: full
 window_length: 1000
 definition: riemann_liouville
-soe_exact: 64
-soe_terms: 20
+soe_exact: 32
+soe_terms: 44

@@ -3,5 +3,5 @@
 kind: window
 window_length: 1000
 definition: riemann_liouville
-soe_exact: 64
-soe_terms: 20
+soe_exact: 32
+soe_terms: 44
