@@ -29,6 +29,17 @@ def test_power_law_first_order_convergence(alpha, p):
     assert errors[-1] < 2e-3 * max(1.0, exact_power(alpha, p, 1.0))
 
 
+@pytest.mark.parametrize("window", [None, 7])
+def test_direct_sum_is_numpys_convolution(window):
+    # gl_operator sums reversed samples with four accumulators; np.convolve is the plain sum.
+    x = np.random.default_rng(2).normal(size=500)
+    for alpha in (-0.7, 0.3):
+        w = gl_weights(alpha, x.size if window is None else window)
+        ref = np.convolve(x, w)[: x.size] * 1e-3 ** (-alpha)
+        got = gl_operator(x, alpha, 1e-3, window_length=window)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
 def test_weights_recursion_is_binomial():
     # w_j = (−1)^j binom(α, j) = Γ(j − α)/(Γ(−α) Γ(j + 1)) for non-integer α.
     alpha = 0.37

@@ -10,13 +10,13 @@ with each operator's own weights (D^β does not go through the identity here).
 
 import numpy as np
 import pytest
-from numba import njit, prange
 
 import aofstsm
 from aofstsm import RunConfig
 from aofstsm.config import MemoryConfig
-from aofstsm.fractional.gl import SOE, buffer_length, gl_weights, memory_step, weights_length
-from aofstsm.fractional.soe import gl_weights_np, soe_fit, soe_weight_error
+from aofstsm.fractional import gl_operator
+from aofstsm.fractional.gl import gl_weights
+from aofstsm.fractional.soe import gl_weights_np, soe_fit, soe_operator, soe_weight_error
 
 K, M = MemoryConfig().soe_exact, MemoryConfig().soe_terms
 NO_SERIES = aofstsm.OutputConfig(timeseries=False)
@@ -24,72 +24,25 @@ NO_SERIES = aofstsm.OutputConfig(timeseries=False)
 TOLERANCE = 1e-9
 
 
-@njit(cache=True)
-def _direct_at(w, xr, k):
-    """Σ_{j=0}^{k} w_j x_{k−j} with ``xr`` the reversed history (xr[n − 1 − k + j] = x_{k−j})."""
-    base = xr.shape[0] - 1 - k
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    a3 = 0.0
-    j = 0
-    while j + 4 <= k + 1:
-        a0 += w[j] * xr[base + j]
-        a1 += w[j + 1] * xr[base + j + 1]
-        a2 += w[j + 2] * xr[base + j + 2]
-        a3 += w[j + 3] * xr[base + j + 3]
-        j += 4
-    while j <= k:
-        a0 += w[j] * xr[base + j]
-        j += 1
-    return (a0 + a1) + (a2 + a3)
-
-
-@njit(cache=True, parallel=True)
-def direct_gl(x, alpha, h):
-    """The direct full GL sum at every sample, ``h^{−α} Σ_{j=0}^{k} w_j x_{k−j}`` (O(n²)).
-
-    The history is reversed once so that both operands run forwards, four partial sums keep
-    the FMA units busy, and each parallel iteration takes one short and one long sum (k and
-    n − 1 − k) so that the threads get equal work: seconds at n = 1e5 (5e9 products).
-    """
-    n = x.shape[0]
-    w = gl_weights(alpha, n)
-    xr = x[::-1].copy()
-    out = np.empty(n)
-    scale = h ** (-alpha)
-    for p in prange((n + 1) // 2):
-        out[p] = scale * _direct_at(w, xr, p)
-        out[n - 1 - p] = scale * _direct_at(w, xr, n - 1 - p)
-    return out
-
-
 def relative_sup_error(approx, direct):
     return float(np.max(np.abs(approx - direct)) / np.max(np.abs(direct)))
 
 
-@njit(cache=True)
-def _drive_soe(x, coef, w_int, n_exact, n_terms, beta, h):
-    n_steps, n = x.shape
-    hist = np.zeros((n, buffer_length(SOE, n_steps, 0, n_exact, n_terms)))
-    prev = np.zeros(n)
-    d_int = np.empty((n_steps, n))
-    d_der = np.empty((n_steps, n))
-    for k in range(n_steps):
-        memory_step(
-            SOE, k, x[k], hist, w_int, w_int[:0], coef, h ** (1 - beta), h**-beta, h, prev,
-            d_int[k], d_der[k],
-        )  # fmt: skip
-    return d_int, d_der
+def soe_memory(x, beta, h, caputo=False):
+    """The default memory on samples ``x`` (N, n), through the step loop's memory_step."""
+    return soe_operator(x, beta, h, K, M, caputo=caputo)
 
 
-def soe_memory(x, beta, h, n_exact=K, n_terms=M):
-    """Drive memory_step(SOE) sample by sample, as the step loop does; returns D^{β−1} x and
-    D^β x, shape (N, n)."""
-    n_steps = x.shape[0]
-    coef = np.array(soe_fit(beta - 1.0, n_steps, n_exact, n_terms))
-    w_int = gl_weights(beta - 1.0, weights_length(SOE, n_steps, 0, n_exact))
-    return _drive_soe(np.ascontiguousarray(x), coef, w_int, n_exact, n_terms, beta, h)
+def direct(x, alpha, h):
+    """The direct full GL sum (gl_operator: O(n²), each operator with its own weights)."""
+    return gl_operator(x, alpha, h)
+
+
+def test_soe_operator_refuses_bad_arguments():
+    with pytest.raises(ValueError, match="beta = 1.0"):
+        soe_operator(np.ones(3), 1.0, 1e-3)
+    with pytest.raises(ValueError, match="n_terms = 0"):
+        soe_operator(np.ones(3), 0.5, 1e-3, n_terms=0)
 
 
 def test_gl_weights_np_is_the_jitted_recursion_bit_for_bit():
@@ -126,21 +79,12 @@ def test_the_old_narrow_rate_grid_is_what_limited_the_fit(monkeypatch):
         soe_fit.cache_clear()
 
 
-def test_direct_reference_is_the_gl_sum():
-    # The test's O(n²) reference against the package's own (plain, one-accumulator) sum.
-    x = np.random.default_rng(2).normal(size=3000)
-    for alpha in (-0.7, 0.3):
-        np.testing.assert_allclose(
-            direct_gl(x, alpha, 1e-3), aofstsm.gl_operator(x, alpha, 1e-3), rtol=1e-11, atol=1e-11
-        )
-
-
 def test_short_horizon_needs_no_tail():
     assert not np.any(soe_fit(-0.5, K, K, M))
     x = np.random.default_rng(1).normal(size=(K, 2))
     d_int, _ = soe_memory(x, 0.5, 1e-3)
     for i in range(2):
-        np.testing.assert_allclose(d_int[:, i], direct_gl(x[:, i], -0.5, 1e-3), rtol=1e-12)
+        np.testing.assert_allclose(d_int[:, i], direct(x[:, i], -0.5, 1e-3), rtol=1e-12)
 
 
 _FULL_RUNS = {}
@@ -169,12 +113,13 @@ def test_default_memory_matches_the_direct_sum_on_closed_loop_signals(
     compiled, T, beta, definition
 ):
     x, h = closed_loop_signal(T, beta)
-    if definition == "caputo":
-        x = x - x[0]  # as the step loop does for memory.definition = caputo
-    d_int, d_der = soe_memory(x, beta, h)
+    caputo = definition == "caputo"
+    d_int, d_der = soe_memory(x, beta, h, caputo=caputo)
     for i in range(x.shape[1]):
-        err_int = relative_sup_error(d_int[:, i], direct_gl(x[:, i], beta - 1.0, h))
-        err_der = relative_sup_error(d_der[:, i], direct_gl(x[:, i], beta, h))
+        ref_int = gl_operator(x[:, i], beta - 1.0, h, caputo=caputo)
+        ref_der = gl_operator(x[:, i], beta, h, caputo=caputo)
+        err_int = relative_sup_error(d_int[:, i], ref_int)
+        err_der = relative_sup_error(d_der[:, i], ref_der)
         assert err_int <= TOLERANCE, (i, err_int)
         assert err_der <= TOLERANCE, (i, err_der)
 

@@ -7,7 +7,7 @@ from aofstsm.fractional.gl import (
     memory_step,
     window_truncation_error,
 )
-from aofstsm.fractional.soe import soe_fit, soe_weight_error
+from aofstsm.fractional.soe import soe_fit, soe_operator, soe_weight_error
 
 __all__ = [
     "MEMORY_KINDS",
@@ -15,6 +15,7 @@ __all__ = [
     "gl_weights",
     "memory_step",
     "soe_fit",
+    "soe_operator",
     "soe_weight_error",
     "window_truncation_error",
 ]

@@ -202,14 +202,17 @@ def memory_step(
 
 @njit
 def _gl_series(x, w, scale, window_length):
+    """``scale Σ_{j=0}^{m} w_j x_{k−j}`` at every k: the direct sum (O(n m)).
+
+    The samples are reversed once so that both operands of each sum run forwards, as in the
+    step loop's :func:`_dot` (four partial sums): seconds at n = 1e5 with full memory.
+    """
     n = x.shape[0]
+    xr = x[::-1].copy()  # xr[n − 1 − k + j] = x_{k−j}
     out = np.empty(n)
     for k in range(n):
         m = k if (window_length <= 0 or k < window_length - 1) else window_length - 1
-        acc = 0.0
-        for j in range(m + 1):
-            acc += w[j] * x[k - j]
-        out[k] = scale * acc
+        out[k] = scale * _dot(w, xr, n - 1 - k, m)
     return out
 
 

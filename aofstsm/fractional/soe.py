@@ -39,6 +39,7 @@ from functools import lru_cache
 import numpy as np
 
 from aofstsm._jit import njit
+from aofstsm.fractional.gl import SOE, buffer_length, gl_weights, memory_step, weights_length
 
 #: Slowest decay rate, in units of 1 / (N − K).
 SOE_RATE_LOW = 0.1
@@ -179,3 +180,67 @@ def soe_weight_error(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> 
     w = gl_weights_np(alpha, n_steps)[n_exact:]
     approx = soe_tail(soe_fit(float(alpha), int(n_steps), int(n_exact), int(n_terms)), d_max + 1)
     return float(np.max(np.abs(approx - w) / np.abs(w)))
+
+
+@njit
+def _drive_soe(x, coef, w_int, beta, h):
+    """Feed ``x`` (n_samples, n) through :func:`memory_step` (SOE) as the step loop does."""
+    n_steps, n = x.shape
+    n_exact = w_int.shape[0]
+    n_terms = coef.shape[0] // 2
+    hist = np.zeros((n, buffer_length(SOE, n_steps, 0, n_exact, n_terms)))
+    prev = np.zeros(n)
+    d_int = np.empty((n_steps, n))
+    d_der = np.empty((n_steps, n))
+    scale_int = h ** (1.0 - beta)
+    scale_der = h ** (-beta)
+    for k in range(n_steps):
+        memory_step(
+            SOE, k, x[k], hist, w_int, w_int[:0], coef, scale_int, scale_der, h, prev,
+            d_int[k], d_der[k],
+        )  # fmt: skip
+    return d_int, d_der
+
+
+def soe_operator(x, beta, h, n_exact=32, n_terms=44, caputo=False):
+    """What the default memory computes on a sampled signal: ``D^{β−1} x`` and ``D^β x``.
+
+    The same :func:`aofstsm.fractional.gl.memory_step` the step loop calls, with the same fit;
+    :func:`aofstsm.fractional.gl.gl_operator` is the direct sum to compare with.
+
+    Parameters
+    ----------
+    x : array_like, shape (n_samples,) or (n_samples, n)
+        Samples ``x(t_k)``, ``t_k = k h``, from t = 0 (one column per joint).
+    beta : float
+        Order, 0 < β < 1.
+    h : float
+        Sample step, > 0.
+    n_exact, n_terms : int
+        K exact weights and M exponentials (``memory.soe_exact``, ``memory.soe_terms``).
+    caputo : bool
+        Subtract x(0) first (``memory.definition = caputo``).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``D^{β−1} x`` and ``D^β x``, each of the shape of ``x``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim not in (1, 2):
+        raise ValueError(f"x must be 1- or 2-dimensional, got shape {x.shape}")
+    if not 0.0 < beta < 1.0:
+        raise ValueError(f"beta = {beta!r} is not allowed: must be 0 < beta < 1")
+    if not h > 0:
+        raise ValueError(f"h = {h!r} is not allowed: h must be > 0")
+    for name, value in (("n_exact", n_exact), ("n_terms", n_terms)):
+        if int(value) != value or value < 1:
+            raise ValueError(f"{name} = {value!r} is not allowed: must be an integer >= 1")
+    samples = np.ascontiguousarray(x.reshape(x.shape[0], -1))
+    if caputo and samples.shape[0]:
+        samples = samples - samples[0]
+    n_steps = samples.shape[0]
+    coef = np.array(soe_fit(float(beta) - 1.0, n_steps, int(n_exact), int(n_terms)))
+    w_int = gl_weights(float(beta) - 1.0, weights_length(SOE, n_steps, 0, int(n_exact)))
+    d_int, d_der = _drive_soe(samples, coef, w_int, float(beta), float(h))
+    return d_int.reshape(x.shape), d_der.reshape(x.shape)
