@@ -1,4 +1,4 @@
-"""The benchmark suite (issue 5): steps per second of the fused kernel, measured on this machine.
+"""The benchmark suite: steps per second of the fused kernel, measured on this machine.
 
 Run from the repository root::
 
@@ -24,7 +24,13 @@ Tables (items of issue 5):
    the same lengths, both isolated (:mod:`benchmarks.roofline`) and inside the fused kernel
    (full minus SOE run time, per history product).
 5. ``numpy``: the plain NumPy step loop (:mod:`benchmarks.numpy_loop`) and the speed-up over it.
-6. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
+6. ``peers`` (issue 11): the engine's batch throughput at T = 10 s with the default memory
+   (all threads) over the engine's full memory, the JAX peer (:mod:`benchmarks.jax_peer`:
+   vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
+7. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
+   signals, per T, β and definition (relative, sup over the run; see
+   :func:`bench_memory_accuracy`).
+8. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
    default job, process start → kernel ready.
 
 Timing: ``time.perf_counter`` around the kernel call only (arguments packed before, outputs
@@ -68,6 +74,10 @@ SIZES = {
         batch_T=1.0,
         numpy_T=10.0,
         roofline_T=10.0,
+        peers_T=10.0,
+        peers_engine_runs=64,
+        peers_jax_batches=(1, 2, 4, 8),
+        accuracy_T=(10.0, 100.0),
         repeats=5,
         budget=1.0,
     ),
@@ -78,6 +88,10 @@ SIZES = {
         batch_T=0.01,
         numpy_T=0.01,
         roofline_T=0.02,
+        peers_T=0.02,
+        peers_engine_runs=2,
+        peers_jax_batches=(1, 2),
+        accuracy_T=(0.05,),
         repeats=1,
         budget=0.0,
     ),
@@ -108,6 +122,15 @@ COLUMNS = {
         "in_kernel_over_roofline",
     ],
     "numpy": ["memory", "T", "numpy_steps_per_s", "kernel_steps_per_s", "speedup"],
+    "peers": ["peer", "memory", "T", "runs", "threads", "steps_per_s", "default_over_this"],
+    "memory_accuracy": [
+        "T",
+        "beta",
+        "definition",
+        "int_error",
+        "der_error",
+        "weight_error",
+    ],
     "startup": [
         "cold_compile_s",
         "cold_process_s",
@@ -330,6 +353,110 @@ def bench_numpy(sizes, single_rows) -> list[dict]:
     return rows
 
 
+def bench_peers(sizes, numpy_rows) -> list[dict]:
+    """The engine's batch throughput (default memory, all threads) against what a user would
+    pick instead, in one run: the engine's own full memory, the JAX peer (full memory, best of
+    several batch sizes; skipped without jax) and the NumPy loop (one run, from ``numpy_rows``).
+    ``default_over_this`` is the engine's default-memory batch throughput over the row's."""
+    from benchmarks import jax_peer
+
+    T = sizes["peers_T"]
+    all_threads = numba.config.NUMBA_NUM_THREADS
+    runs = sizes["peers_engine_runs"]
+    rows = []
+    for memory in ("soe", "full"):
+        base = bench_config(memory, T)
+        batch = [base.replace(seed=seed) for seed in range(runs if memory == "soe" else 8)]
+        args = kernel_args(batch)
+        call_kernel(args)
+        best, _ = time_kernel(args, sizes["repeats"] if memory == "soe" else 1, all_threads)
+        rows.append(
+            dict(
+                peer="aofstsm",
+                memory=memory,
+                T=T,
+                runs=len(batch),
+                threads=all_threads,
+                steps_per_s=len(batch) * base.n_steps / best,
+            )
+        )
+    if jax_peer.available():
+        for r in jax_peer.best_batch(bench_config("full", T), sizes["peers_jax_batches"]):
+            rows.append(
+                dict(
+                    peer="jax",
+                    memory="full",
+                    T=T,
+                    runs=r["runs"],
+                    threads=os.cpu_count(),
+                    steps_per_s=r["throughput"],
+                )
+            )
+    for r in numpy_rows:
+        if r["memory"] in ("full", "soe"):
+            rows.append(
+                dict(
+                    peer="numpy",
+                    memory=r["memory"],
+                    T=r["T"],
+                    runs=1,
+                    threads=1,
+                    steps_per_s=r["numpy_steps_per_s"],
+                )
+            )
+    default = rows[0]["steps_per_s"]
+    for r in rows:
+        r["default_over_this"] = default / r["steps_per_s"]
+    return rows
+
+
+def bench_memory_accuracy(sizes) -> list[dict]:
+    """How far the default memory is from the direct full GL sum (docs/model.md §5).
+
+    For each horizon, β and definition: the closed-loop x = sig(e)^ν of a full-memory run (SF,
+    no noise), then ``max_k |y_k − y_direct_k| / max_k |y_direct_k|`` per joint (the larger
+    joint is reported) for y = D^{β−1} x (``int_error``) and y = D^β x (``der_error``), with
+    y from :func:`aofstsm.fractional.soe.soe_operator` (the step loop's memory) and y_direct
+    from :func:`aofstsm.gl_operator` (the direct sum, each operator with its own weights);
+    ``weight_error`` is the fit's largest relative weight error over every lag.
+    """
+    from aofstsm.fractional.soe import soe_operator, soe_weight_error
+
+    rows = []
+    memory = RunConfig().memory
+    for T in sizes["accuracy_T"]:
+        for beta in (0.1, 0.5, 0.9, 0.99):
+            config = RunConfig(T=T).replace(**{"controller.beta": beta, "memory.kind": "full"})
+            run = aofstsm.simulate(config)
+            e = run.signal("e")
+            x = np.sign(e) * np.abs(e) ** config.controller.nu
+            h = config.dt
+            for definition in ("riemann_liouville", "caputo"):
+                caputo = definition == "caputo"
+                d_int, d_der = soe_operator(
+                    x, beta, h, memory.soe_exact, memory.soe_terms, caputo=caputo
+                )
+                errors = {"int": 0.0, "der": 0.0}
+                for i in range(x.shape[1]):
+                    for key, alpha, y in (("int", beta - 1.0, d_int), ("der", beta, d_der)):
+                        ref = aofstsm.gl_operator(x[:, i], alpha, h, caputo=caputo)
+                        err = np.max(np.abs(y[:, i] - ref)) / np.max(np.abs(ref))
+                        errors[key] = max(errors[key], float(err))
+                rows.append(
+                    dict(
+                        T=T,
+                        beta=beta,
+                        definition=definition,
+                        int_error=errors["int"],
+                        der_error=errors["der"],
+                        weight_error=soe_weight_error(
+                            beta - 1.0, config.n_steps, memory.soe_exact, memory.soe_terms
+                        ),
+                    )
+                )
+    return rows
+
+
 _READY_SCRIPT = (
     "import json, time; t0 = time.perf_counter(); import aofstsm; "
     "info = aofstsm.ensure_compiled(); "
@@ -504,6 +631,8 @@ def run(
         tables["numpy"] = bench_numpy(sizes, tables["single"])
     finally:
         numba.set_num_threads(previous_threads)
+    tables["peers"] = bench_peers(sizes, tables["numpy"])
+    tables["memory_accuracy"] = bench_memory_accuracy(sizes)
     tables["startup"] = bench_startup()  # subprocesses with their own, fresh Numba cache
     report = dict(
         command="python -m benchmarks.run"

@@ -79,6 +79,12 @@ def test_the_old_narrow_rate_grid_is_what_limited_the_fit(monkeypatch):
         soe_fit.cache_clear()
 
 
+@pytest.mark.parametrize("n_steps", [K + 1, K + 10, K + M + 5])
+def test_horizon_just_past_the_window_fits_its_few_lags(n_steps):
+    # Fewer fitted lags than exponentials: the minimum-norm fit still reproduces them.
+    assert soe_weight_error(-0.5, n_steps, K, M) < 1e-10
+
+
 def test_short_horizon_needs_no_tail():
     assert not np.any(soe_fit(-0.5, K, K, M))
     x = np.random.default_rng(1).normal(size=(K, 2))
@@ -166,6 +172,11 @@ def test_own_least_squares_matches_numpy_lstsq():
     A = rng.normal(size=(300, 12))
     b = rng.normal(size=300)
     np.testing.assert_allclose(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0], rtol=1e-10)
+    # Fewer rows than unknowns (a horizon a few lags past the exact window): minimum norm.
+    wide = rng.normal(size=(7, 12))
+    np.testing.assert_allclose(
+        _lstsq(wide, b[:7]), np.linalg.lstsq(wide, b[:7], rcond=None)[0], rtol=1e-9, atol=1e-12
+    )
     # Rank-deficient: the minimum-norm solution, as lstsq gives.
     A[:, 5] = A[:, 4]
     np.testing.assert_allclose(

@@ -105,10 +105,13 @@ def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.array(b, dtype=np.float64)
     m, n = A.shape
     _householder(A, b)
-    R = np.triu(A[:n, :n])
-    U, sv, Vt = np.linalg.svd(R)
+    # R is n × n, or m × n (upper trapezoidal) when there are fewer rows than unknowns (a
+    # horizon only a few lags past the exact window): then the minimum-norm solution.
+    r = min(m, n)
+    R = np.triu(A[:r, :n])
+    U, sv, Vt = np.linalg.svd(R, full_matrices=False)
     keep = sv > np.finfo(np.float64).eps * max(m, n) * sv[0]
-    return Vt[keep].T @ ((U[:, keep].T @ b[:n]) / sv[keep])
+    return Vt[keep].T @ ((U[:, keep].T @ b[:r]) / sv[keep])
 
 
 @lru_cache(maxsize=256)
