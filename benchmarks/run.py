@@ -24,7 +24,7 @@ Tables (items of issue 5):
    the same lengths, both isolated (:mod:`benchmarks.roofline`) and inside the fused kernel
    (full minus SOE run time, per history product).
 5. ``numpy``: the plain NumPy step loop (:mod:`benchmarks.numpy_loop`) and the speed-up over it.
-6. ``peers`` (issue 11): the engine's batch throughput at T = 10 s with the default memory
+6. ``peers``: the engine's batch throughput at T = 10 s with the default memory
    (all threads) over the engine's full memory, the JAX peer (:mod:`benchmarks.jax_peer`:
    vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
 7. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
