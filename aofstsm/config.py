@@ -165,7 +165,7 @@ class ObserverConfig:
 class MemoryConfig:
     """Grünwald–Letnikov memory (SPEC §5)."""
 
-    #: "soe" (the default: O(1) per step, within ~1e-11 of the direct full GL sum, see
+    #: "soe" (the default: O(1) per step, within 4e-11 of the direct full GL sum, see
     #: :mod:`aofstsm.fractional.soe`), "full" (the direct sum, the reference) or "window".
     kind: str = "soe"
     #: Ring-buffer length L for kind "window" (m = L − 1).
@@ -175,7 +175,7 @@ class MemoryConfig:
     #: Exact GL weights K for kind "soe" (docs/model.md §5).
     soe_exact: int = 32
     #: Decaying exponentials M fitted to the weight tail j >= K for kind "soe" (docs/model.md
-    #: §5); 44 keeps the fitted weights within 1e-11 relative for horizons up to 1e5 steps.
+    #: §5); 44 keeps the fitted weights within ~1e-11 relative for horizons up to 1e5 steps.
     soe_terms: int = 44
 
 

@@ -8,7 +8,7 @@ defaults:
   - trajectory: paper    # q_d of Sect. 5.1, closed-form derivatives (sines, min_jerk: any n)
   - controller: aofstsm
   - observer: state
-  - memory: soe      # O(1) per step, ~1e-11 of the direct GL sum (memory=full: the direct sum)
+  - memory: soe      # O(1) per step, 4e-11 of the direct GL sum (memory=full: the direct sum)
   - noise: none
   - output: full
   - _self_

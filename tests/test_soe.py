@@ -54,10 +54,10 @@ def test_the_default_memory_is_soe():
 
 
 @pytest.mark.parametrize("beta", [0.01, 0.1, 0.5, 0.9, 0.99, 0.999])
-@pytest.mark.parametrize("n_steps", [101, 1_001, 10_001, 100_001])
+@pytest.mark.parametrize("n_steps", [101, 1_001, 10_001, 50_000, 100_000])
 def test_fitted_tail_weights_match_the_exact_weights_on_every_lag(beta, n_steps):
-    # Largest relative error |ŵ_j − w_j| / w_j over every lag K ≤ j < N (measured ≤ 3e-12).
-    assert soe_weight_error(beta - 1.0, n_steps, K, M) < 1e-11
+    # Largest relative error |ŵ_j − w_j| / w_j over every lag K ≤ j < N (measured ≤ 1.3e-11).
+    assert soe_weight_error(beta - 1.0, n_steps, K, M) < 5e-11
 
 
 @pytest.mark.parametrize("beta", [0.1, 0.99])

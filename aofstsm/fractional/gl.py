@@ -23,9 +23,10 @@ controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KI
   approximated sum is again one convolution with fixed weights, so the identity
   ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes from the same
   history at no extra cost. NOTE: fit error. With the defaults (K = 32, M = 44) the tail weights
-  are within 3e-12 relative for N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`), and
-  the tests bound both operators against the direct full sum on closed-loop signals (1e-9
-  relative, sup over the run; measured ≤ ~1e-11).
+  are within ~1e-11 relative for N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`),
+  and the tests bound both operators against the direct full sum on closed-loop signals (1e-9
+  relative, sup over the run; measured ≤ 4e-11: ``python -m benchmarks.run``, table
+  ``memory_accuracy``).
 
 The family contract, written down once, is :func:`memory_step`'s signature; the per-kind sizes
 come from :func:`buffer_length` and :func:`weights_length`, and the per-run coefficient row

@@ -20,16 +20,21 @@ monotone in j: they are the moments ``w_j = ∫_0^1 t^j dμ(t)`` of a positive m
 geometric grid of rates represent them to near rounding over many decades of lag.
 
 Accuracy of the default (K = 32, M = 44): the largest relative weight error over every lag
-K ≤ j < N is ≤ 3e-12 for N ≤ 1e5 and ≤ 1e-10 for N ≤ 1e6, for β from 0.01 to 0.999
-(:func:`soe_weight_error`, ``tests/test_soe.py``). With the earlier grid (0.2/(N − K) … 8/K)
+K ≤ j < N is ≤ 1.3e-11 for N ≤ 1e5 (worst at small β), ≤ 3.3e-11 at N = 2e5 and ≤ 1e-10 at
+N = 1e6, for β from 0.01 to 0.999 (:func:`soe_weight_error`, ``tests/test_soe.py``; it varies
+with N because the fixed grid moves with N − K). With the earlier grid (0.2/(N − K) … 8/K)
 the error was set by the fast end: ~1e-6 with 20 terms, ~1e-7 with 40, whatever M; widening the
-grid to 24/K took it to ~1e-12. On closed-loop signals the operator stays within ~1e-11 of the
-direct full GL sum (relative, sup over the run) for D^{β−1} x and D^β x alike.
+grid to 24/K took it to ~1e-12 … 1e-11. On closed-loop signals the operator stays within 4e-11
+of the direct full GL sum (relative, sup over the run) for D^{β−1} x and D^β x alike, at T = 10
+and 100 s, Riemann–Liouville and Caputo (``python -m benchmarks.run``, table
+``memory_accuracy``).
 
 NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
 cancellation ``Σ|b_m| / |Σ b_m|`` seen for the default over 1e2 ≤ N ≤ 1e6, 0.01 ≤ β ≤ 0.999 is
 ~10, i.e. ~1e-15 of roundoff in the tail sum. Past N = 1e6 the error grows (raise
-``memory.soe_terms``; check with :func:`soe_weight_error`).
+``memory.soe_terms``; check with :func:`soe_weight_error`). NOTE: the grid is set for the
+default M; with far fewer terms it spreads them too thin (M = 20: 1.6e-5 at N = 1e5, where the
+earlier grid gave 1e-6).
 """
 
 from __future__ import annotations
@@ -94,12 +99,71 @@ def _householder(A, b):
             b[i] -= dot * v[i]
 
 
+@njit
+def _jacobi_min_norm(R, b, rcond):
+    """Minimum-norm least squares of a small ``R x ≈ b`` by one-sided (Hestenes) Jacobi SVD.
+
+    Plane rotations orthogonalise the columns of R (R V = U Σ, V accumulated); then
+    ``x = Σ_{σ_i > rcond σ_max} V_i (R V)_iᵀ b / σ_i²``. Jacobi is as accurate as LAPACK's SVD
+    for the singular values that matter here (relative accuracy) and, jitted, takes ~1 ms for
+    44 × 44.
+    """
+    r, n = R.shape
+    A = R.copy()
+    V = np.eye(n)
+    eps = np.finfo(np.float64).eps
+    for _sweep in range(60):
+        rotated = False
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(r):
+                    alpha += A[i, p] * A[i, p]
+                    beta += A[i, q] * A[i, q]
+                    gamma += A[i, p] * A[i, q]
+                if alpha == 0.0 or beta == 0.0 or abs(gamma) <= eps * np.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / np.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(r):
+                    ap = A[i, p]
+                    A[i, p] = c * ap - s * A[i, q]
+                    A[i, q] = s * ap + c * A[i, q]
+                for i in range(n):
+                    vp = V[i, p]
+                    V[i, p] = c * vp - s * V[i, q]
+                    V[i, q] = s * vp + c * V[i, q]
+        if not rotated:
+            break
+    sigma2 = np.zeros(n)
+    for j in range(n):
+        for i in range(r):
+            sigma2[j] += A[i, j] * A[i, j]
+    cut = (rcond * np.sqrt(sigma2.max())) ** 2
+    x = np.zeros(n)
+    for j in range(n):
+        if sigma2[j] > cut and sigma2[j] > 0.0:
+            proj = 0.0
+            for i in range(r):
+                proj += A[i, j] * b[i]
+            coef = proj / sigma2[j]
+            for i in range(n):
+                x[i] += V[i, j] * coef
+    return x
+
+
 def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Minimum-norm least squares, as ``np.linalg.lstsq(A, b, rcond=None)``, for tall thin A.
 
-    Householder QR (jitted: ~0.1 ms for 728 × 20), then a truncated SVD of the small n × n R.
-    NOTE: not ``np.linalg.lstsq`` itself: on a loaded 2-core machine OpenBLAS's threads made
-    that one call take 0.1–0.2 s instead of ~2 ms (measured), longer than the run it serves.
+    Householder QR (jitted: ~0.1 ms for 728 × 44), then a jitted Jacobi SVD of the small R.
+    NOTE: no LAPACK call at all: on a loaded 2-core machine OpenBLAS's threads made
+    ``np.linalg.lstsq`` take 0.1–0.2 s instead of ~2 ms, and ``np.linalg.svd`` of a 44 × 44 R
+    0.1 s (both measured), longer than the run the fit serves.
     """
     A = np.array(A, dtype=np.float64)
     b = np.array(b, dtype=np.float64)
@@ -108,10 +172,8 @@ def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     # R is n × n, or m × n (upper trapezoidal) when there are fewer rows than unknowns (a
     # horizon only a few lags past the exact window): then the minimum-norm solution.
     r = min(m, n)
-    R = np.triu(A[:r, :n])
-    U, sv, Vt = np.linalg.svd(R, full_matrices=False)
-    keep = sv > np.finfo(np.float64).eps * max(m, n) * sv[0]
-    return Vt[keep].T @ ((U[:, keep].T @ b[:r]) / sv[keep])
+    R = np.ascontiguousarray(np.triu(A[:r, :n]))
+    return _jacobi_min_norm(R, np.ascontiguousarray(b[:r]), np.finfo(np.float64).eps * max(m, n))
 
 
 @lru_cache(maxsize=256)
