@@ -457,6 +457,69 @@ def bench_memory_accuracy(sizes) -> list[dict]:
     return rows
 
 
+def default_memory_summary(tables: dict) -> str:
+    """The default memory's goals, as measured in this run (markdown; ``default_memory.md``).
+
+    Goals: ≥ 1e6 steps/s single-threaded at T = 10 s and flat to T = 100 s; within 1e-9 of the
+    direct full GL sum; the engine's batch throughput ≥ 20× JAX's best batch at T = 10 s.
+    """
+    single = {r["memory"]: r for r in tables["single"]}
+    horizon = {(r["memory"], r["T"]): r["steps_per_s"] for r in tables["horizon"]}
+    soe_T = sorted(T for m, T in horizon if m == "soe")
+    lines = ["| goal | measured | reached |", "|---|---|---|"]
+    if "soe" in single:
+        rate = single["soe"]["steps_per_s"]
+        lines.append(
+            f"| default memory ≥ 1e6 steps/s, one run, one thread, T = {single['soe']['T']:g} s "
+            f"| {rate:.3e} (table `single`; full memory {single['full']['steps_per_s']:.3e}) "
+            f"| {'yes' if rate >= 1e6 else 'no'} |"
+        )
+    if len(soe_T) >= 2:
+        # Flat from the single-run horizon (T = 10 s) to the longest: within 10 %.
+        ref_T = min(soe_T, key=lambda T: abs(T - single.get("soe", {}).get("T", soe_T[0])))
+        ref_T = ref_T if ref_T != soe_T[-1] else soe_T[0]
+        flat = horizon[("soe", soe_T[-1])] / horizon[("soe", ref_T)]
+        lines.append(
+            f"| flat from T = {ref_T:g} to {soe_T[-1]:g} s (within 10 %) | "
+            + ", ".join(f"T = {T:g} s: {horizon[('soe', T)]:.3e}" for T in soe_T)
+            + f" (ratio {flat:.3f}) | {'yes' if flat >= 0.9 else 'no'} |"
+        )
+    acc = tables["memory_accuracy"]
+    if acc:
+        worst = max(acc, key=lambda r: max(r["int_error"], r["der_error"]))
+        value = max(worst["int_error"], worst["der_error"])
+        lines.append(
+            "| within 1e-9 of the direct GL sum (relative, sup over the run; D^(β−1) x and "
+            "D^β x; β 0.1 … 0.99, RL and Caputo, T = "
+            + ", ".join(f"{T:g}" for T in sorted({r["T"] for r in acc}))
+            + f" s) | worst {value:.1e} (T = {worst['T']:g} s, β = {worst['beta']:g}, "
+            f"{worst['definition']}); fitted weights ≤ {max(r['weight_error'] for r in acc):.1e} "
+            f"| {'yes' if value <= 1e-9 else 'no'} |"
+        )
+    peers = tables["peers"]
+    jax_rows = [r for r in peers if r["peer"] == "jax"]
+    numpy_rows = {r["memory"]: r for r in peers if r["peer"] == "numpy"}
+    engine = peers[0]
+    if jax_rows:
+        best = max(jax_rows, key=lambda r: r["steps_per_s"])
+        ratio = engine["steps_per_s"] / best["steps_per_s"]
+        lines.append(
+            f"| engine batch ({engine['runs']} runs, {engine['threads']} threads, default "
+            f"memory) ≥ 20× JAX's best batch (full memory), T = {engine['T']:g} s | "
+            f"{ratio:.1f}× ({engine['steps_per_s']:.3e} vs {best['steps_per_s']:.3e} steps/s, "
+            f"JAX best at {best['runs']} runs) | {'yes' if ratio >= 20 else 'no'} |"
+        )
+    else:
+        lines.append("| engine batch ≥ 20× JAX's best batch | jax not installed: skipped | – |")
+    if "full" in numpy_rows:
+        ratio = engine["steps_per_s"] / numpy_rows["full"]["steps_per_s"]
+        lines.append(
+            f"| engine batch over the NumPy loop (one run, full memory) | {ratio:.0f}× "
+            f"({numpy_rows['full']['steps_per_s']:.3g} steps/s) | – |"
+        )
+    return "\n".join(lines)
+
+
 _READY_SCRIPT = (
     "import json, time; t0 = time.perf_counter(); import aofstsm; "
     "info = aofstsm.ensure_compiled(); "
@@ -660,6 +723,9 @@ def run(
     text.append(f"load average (1, 5, 15 min): at start {load_at_start}, at end {load_at_end}")
     for name in COLUMNS:
         text += ["", format_table(name, tables[name])]
+    summary = default_memory_summary(tables)
+    text += ["", "**default memory: goals**", "", summary]
+    (out / "default_memory.md").write_text(summary + "\n")
     (out / "tables.md").write_text("\n".join(text) + "\n")
     if print_tables:
         print("\n".join(text))
