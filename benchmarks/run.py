@@ -27,10 +27,12 @@ Tables (items of issue 5):
 6. ``peers``: the engine's batch throughput at T = 10 s with the default memory
    (all threads) over the engine's full memory, the JAX peer (:mod:`benchmarks.jax_peer`:
    vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
-7. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
+7. ``default_speed``: steps/s of the default memory at T = 10 and 100 s and of full memory at
+   10 s, interleaved for 20 s (best call of each), the figures of the default memory's goals.
+8. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
    signals, per T, β and definition (relative, sup over the run; see
    :func:`bench_memory_accuracy`).
-8. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
+9. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
    default job, process start → kernel ready.
 
 Timing: ``time.perf_counter`` around the kernel call only (arguments packed before, outputs
@@ -78,6 +80,8 @@ SIZES = {
         peers_engine_runs=64,
         peers_jax_batches=(1, 2, 4, 8),
         accuracy_T=(10.0, 100.0),
+        speed_T=(10.0, 100.0),
+        speed_budget=20.0,
         repeats=5,
         budget=1.0,
     ),
@@ -92,6 +96,8 @@ SIZES = {
         peers_engine_runs=2,
         peers_jax_batches=(1, 2),
         accuracy_T=(0.05,),
+        speed_T=(0.01, 0.02),
+        speed_budget=0.0,
         repeats=1,
         budget=0.0,
     ),
@@ -123,6 +129,7 @@ COLUMNS = {
     ],
     "numpy": ["memory", "T", "numpy_steps_per_s", "kernel_steps_per_s", "speedup"],
     "peers": ["peer", "memory", "T", "runs", "threads", "steps_per_s", "default_over_this"],
+    "default_speed": ["memory", "T", "n_steps", "calls", "steps_per_s", "relative_to_first_T"],
     "memory_accuracy": [
         "T",
         "beta",
@@ -410,6 +417,42 @@ def bench_peers(sizes, numpy_rows) -> list[dict]:
     return rows
 
 
+def bench_default_speed(sizes) -> list[dict]:
+    """Steps/s of one run, one thread, default memory at each of ``speed_T`` (and full memory
+    at the first), the calls interleaved round by round for ``speed_budget`` seconds and the
+    best call of each kept: on a shared machine every config then gets the same quiet spells,
+    so the ratio across T measures the kernel, not the load."""
+    configs = [("soe", T) for T in sizes["speed_T"]] + [("full", sizes["speed_T"][0])]
+    args = {key: kernel_args([bench_config(*key)]) for key in configs}
+    for a in args.values():
+        call_kernel(a)
+    best = dict.fromkeys(configs, float("inf"))
+    calls = dict.fromkeys(configs, 0)
+    started = time.perf_counter()
+    while min(calls.values()) < 2 or time.perf_counter() - started < sizes["speed_budget"]:
+        for key in configs:
+            start = time.perf_counter()
+            call_kernel(args[key])
+            best[key] = min(best[key], time.perf_counter() - start)
+            calls[key] += 1
+    rows = []
+    for memory, T in configs:
+        n_steps = bench_config(memory, T).n_steps
+        rows.append(
+            dict(
+                memory=memory,
+                T=T,
+                n_steps=n_steps,
+                calls=calls[(memory, T)],
+                steps_per_s=n_steps / best[(memory, T)],
+            )
+        )
+    for r in rows:
+        first = next(x for x in rows if x["memory"] == r["memory"])
+        r["relative_to_first_T"] = r["steps_per_s"] / first["steps_per_s"]
+    return rows
+
+
 def bench_memory_accuracy(sizes) -> list[dict]:
     """How far the default memory is from the direct full GL sum (docs/model.md §5).
 
@@ -463,26 +506,24 @@ def default_memory_summary(tables: dict) -> str:
     Goals: ≥ 1e6 steps/s single-threaded at T = 10 s and flat to T = 100 s; within 1e-9 of the
     direct full GL sum; the engine's batch throughput ≥ 20× JAX's best batch at T = 10 s.
     """
-    single = {r["memory"]: r for r in tables["single"]}
-    horizon = {(r["memory"], r["T"]): r["steps_per_s"] for r in tables["horizon"]}
-    soe_T = sorted(T for m, T in horizon if m == "soe")
+    speed = [r for r in tables["default_speed"] if r["memory"] == "soe"]
+    full = [r for r in tables["default_speed"] if r["memory"] == "full"]
     lines = ["| goal | measured | reached |", "|---|---|---|"]
-    if "soe" in single:
-        rate = single["soe"]["steps_per_s"]
+    if speed:
+        first = speed[0]
         lines.append(
-            f"| default memory ≥ 1e6 steps/s, one run, one thread, T = {single['soe']['T']:g} s "
-            f"| {rate:.3e} (table `single`; full memory {single['full']['steps_per_s']:.3e}) "
-            f"| {'yes' if rate >= 1e6 else 'no'} |"
+            f"| default memory ≥ 1e6 steps/s, one run, one thread, T = {first['T']:g} s "
+            f"| {first['steps_per_s']:.3e} (table `default_speed`, best of {first['calls']} "
+            f"interleaved calls; full memory {full[0]['steps_per_s']:.3e}) "
+            f"| {'yes' if first['steps_per_s'] >= 1e6 else 'no'} |"
         )
-    if len(soe_T) >= 2:
-        # Flat from the single-run horizon (T = 10 s) to the longest: within 10 %.
-        ref_T = min(soe_T, key=lambda T: abs(T - single.get("soe", {}).get("T", soe_T[0])))
-        ref_T = ref_T if ref_T != soe_T[-1] else soe_T[0]
-        flat = horizon[("soe", soe_T[-1])] / horizon[("soe", ref_T)]
+    if len(speed) >= 2:
+        last = speed[-1]
         lines.append(
-            f"| flat from T = {ref_T:g} to {soe_T[-1]:g} s (within 10 %) | "
-            + ", ".join(f"T = {T:g} s: {horizon[('soe', T)]:.3e}" for T in soe_T)
-            + f" (ratio {flat:.3f}) | {'yes' if flat >= 0.9 else 'no'} |"
+            f"| flat from T = {first['T']:g} to {last['T']:g} s (within 10 %) | "
+            f"{last['steps_per_s']:.3e} at T = {last['T']:g} s: "
+            f"{last['relative_to_first_T']:.3f} of T = {first['T']:g} s "
+            f"| {'yes' if last['relative_to_first_T'] >= 0.9 else 'no'} |"
         )
     acc = tables["memory_accuracy"]
     if acc:
@@ -692,6 +733,11 @@ def run(
         tables["horizon"], tables["soe_fit"] = bench_horizon(sizes)
         tables["roofline"] = bench_roofline(sizes, tables["horizon"])
         tables["numpy"] = bench_numpy(sizes, tables["single"])
+    finally:
+        numba.set_num_threads(previous_threads)
+    numba.set_num_threads(1)
+    try:
+        tables["default_speed"] = bench_default_speed(sizes)
     finally:
         numba.set_num_threads(previous_threads)
     tables["peers"] = bench_peers(sizes, tables["numpy"])
