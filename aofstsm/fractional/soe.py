@@ -106,11 +106,12 @@ def _jacobi_min_norm(R, b, rcond):
     Plane rotations orthogonalise the columns of R (R V = U Σ, V accumulated); then
     ``x = Σ_{σ_i > rcond σ_max} V_i (R V)_iᵀ b / σ_i²``. Jacobi is as accurate as LAPACK's SVD
     for the singular values that matter here (relative accuracy) and, jitted, takes ~1 ms for
-    44 × 44.
+    44 × 44. The columns of R and V are kept as rows (``C = Rᵀ``, ``W = Vᵀ``) so that every
+    rotation runs over contiguous memory.
     """
     r, n = R.shape
-    A = R.copy()
-    V = np.eye(n)
+    C = R.T.copy()
+    W = np.eye(n)
     eps = np.finfo(np.float64).eps
     for _sweep in range(60):
         rotated = False
@@ -120,9 +121,9 @@ def _jacobi_min_norm(R, b, rcond):
                 beta = 0.0
                 gamma = 0.0
                 for i in range(r):
-                    alpha += A[i, p] * A[i, p]
-                    beta += A[i, q] * A[i, q]
-                    gamma += A[i, p] * A[i, q]
+                    alpha += C[p, i] * C[p, i]
+                    beta += C[q, i] * C[q, i]
+                    gamma += C[p, i] * C[q, i]
                 if alpha == 0.0 or beta == 0.0 or abs(gamma) <= eps * np.sqrt(alpha * beta):
                     continue
                 rotated = True
@@ -131,29 +132,29 @@ def _jacobi_min_norm(R, b, rcond):
                 c = 1.0 / np.sqrt(1.0 + t * t)
                 s = c * t
                 for i in range(r):
-                    ap = A[i, p]
-                    A[i, p] = c * ap - s * A[i, q]
-                    A[i, q] = s * ap + c * A[i, q]
+                    cp = C[p, i]
+                    C[p, i] = c * cp - s * C[q, i]
+                    C[q, i] = s * cp + c * C[q, i]
                 for i in range(n):
-                    vp = V[i, p]
-                    V[i, p] = c * vp - s * V[i, q]
-                    V[i, q] = s * vp + c * V[i, q]
+                    wp = W[p, i]
+                    W[p, i] = c * wp - s * W[q, i]
+                    W[q, i] = s * wp + c * W[q, i]
         if not rotated:
             break
     sigma2 = np.zeros(n)
     for j in range(n):
         for i in range(r):
-            sigma2[j] += A[i, j] * A[i, j]
+            sigma2[j] += C[j, i] * C[j, i]
     cut = (rcond * np.sqrt(sigma2.max())) ** 2
     x = np.zeros(n)
     for j in range(n):
         if sigma2[j] > cut and sigma2[j] > 0.0:
             proj = 0.0
             for i in range(r):
-                proj += A[i, j] * b[i]
+                proj += C[j, i] * b[i]
             coef = proj / sigma2[j]
             for i in range(n):
-                x[i] += V[i, j] * coef
+                x[i] += W[j, i] * coef
     return x
 
 
