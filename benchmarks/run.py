@@ -1,4 +1,4 @@
-"""The benchmark suite (issue 5): steps per second of the fused kernel, measured on this machine.
+"""The benchmark suite: steps per second of the fused kernel, measured on this machine.
 
 Run from the repository root::
 
@@ -24,7 +24,15 @@ Tables (items of issue 5):
    the same lengths, both isolated (:mod:`benchmarks.roofline`) and inside the fused kernel
    (full minus SOE run time, per history product).
 5. ``numpy``: the plain NumPy step loop (:mod:`benchmarks.numpy_loop`) and the speed-up over it.
-6. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
+6. ``peers``: the engine's batch throughput at T = 10 s with the default memory
+   (all threads) over the engine's full memory, the JAX peer (:mod:`benchmarks.jax_peer`:
+   vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
+7. ``default_speed``: steps/s of the default memory at T = 10 and 100 s and of full memory at
+   10 s, interleaved for 20 s (best call of each), the figures of the default memory's goals.
+8. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
+   signals, per T, β and definition (relative, sup over the run; see
+   :func:`bench_memory_accuracy`).
+9. ``startup``: cold compile (fresh Numba cache, in a subprocess) and warm start (cached) of the
    default job, process start → kernel ready.
 
 Timing: ``time.perf_counter`` around the kernel call only (arguments packed before, outputs
@@ -68,6 +76,12 @@ SIZES = {
         batch_T=1.0,
         numpy_T=10.0,
         roofline_T=10.0,
+        peers_T=10.0,
+        peers_engine_runs=64,
+        peers_jax_batches=(1, 2, 4, 8),
+        accuracy_T=(10.0, 100.0),
+        speed_T=(10.0, 100.0),
+        speed_budget=20.0,
         repeats=5,
         budget=1.0,
     ),
@@ -78,6 +92,12 @@ SIZES = {
         batch_T=0.01,
         numpy_T=0.01,
         roofline_T=0.02,
+        peers_T=0.02,
+        peers_engine_runs=2,
+        peers_jax_batches=(1, 2),
+        accuracy_T=(0.05,),
+        speed_T=(0.01, 0.02),
+        speed_budget=0.0,
         repeats=1,
         budget=0.0,
     ),
@@ -108,6 +128,16 @@ COLUMNS = {
         "in_kernel_over_roofline",
     ],
     "numpy": ["memory", "T", "numpy_steps_per_s", "kernel_steps_per_s", "speedup"],
+    "peers": ["peer", "memory", "T", "runs", "threads", "steps_per_s", "default_over_this"],
+    "default_speed": ["memory", "T", "n_steps", "calls", "steps_per_s", "relative_to_first_T"],
+    "memory_accuracy": [
+        "T",
+        "beta",
+        "definition",
+        "int_error",
+        "der_error",
+        "weight_error",
+    ],
     "startup": [
         "cold_compile_s",
         "cold_process_s",
@@ -333,6 +363,207 @@ def bench_numpy(sizes, single_rows) -> list[dict]:
     return rows
 
 
+def bench_peers(sizes, numpy_rows) -> list[dict]:
+    """The engine's batch throughput (default memory, all threads) against what a user would
+    pick instead, in one run: the engine's own full memory, the JAX peer (full memory, best of
+    several batch sizes; skipped without jax) and the NumPy loop (one run, from ``numpy_rows``).
+    ``default_over_this`` is the engine's default-memory batch throughput over the row's."""
+    from benchmarks import jax_peer
+
+    T = sizes["peers_T"]
+    all_threads = numba.config.NUMBA_NUM_THREADS
+    runs = sizes["peers_engine_runs"]
+    rows = []
+    for memory in ("soe", "full"):
+        base = bench_config(memory, T)
+        batch = [base.replace(seed=seed) for seed in range(runs if memory == "soe" else 8)]
+        args = kernel_args(batch)
+        call_kernel(args)
+        best, _ = time_kernel(args, sizes["repeats"] if memory == "soe" else 1, all_threads)
+        rows.append(
+            dict(
+                peer="aofstsm",
+                memory=memory,
+                T=T,
+                runs=len(batch),
+                threads=all_threads,
+                steps_per_s=len(batch) * base.n_steps / best,
+            )
+        )
+    if jax_peer.available():
+        for r in jax_peer.best_batch(bench_config("full", T), sizes["peers_jax_batches"]):
+            rows.append(
+                dict(
+                    peer="jax",
+                    memory="full",
+                    T=T,
+                    runs=r["runs"],
+                    threads=os.cpu_count(),
+                    steps_per_s=r["throughput"],
+                )
+            )
+    for r in numpy_rows:
+        if r["memory"] in ("full", "soe"):
+            rows.append(
+                dict(
+                    peer="numpy",
+                    memory=r["memory"],
+                    T=r["T"],
+                    runs=1,
+                    threads=1,
+                    steps_per_s=r["numpy_steps_per_s"],
+                )
+            )
+    default = rows[0]["steps_per_s"]
+    for r in rows:
+        r["default_over_this"] = default / r["steps_per_s"]
+    return rows
+
+
+def bench_default_speed(sizes) -> list[dict]:
+    """Steps/s of one run, one thread, default memory at each of ``speed_T`` (and full memory
+    at the first), the calls interleaved round by round for ``speed_budget`` seconds and the
+    best call of each kept: on a shared machine every config then gets the same quiet spells,
+    so the ratio across T measures the kernel, not the load."""
+    configs = [("soe", T) for T in sizes["speed_T"]] + [("full", sizes["speed_T"][0])]
+    args = {key: kernel_args([bench_config(*key)]) for key in configs}
+    for a in args.values():
+        call_kernel(a)
+    best = dict.fromkeys(configs, float("inf"))
+    calls = dict.fromkeys(configs, 0)
+    started = time.perf_counter()
+    while min(calls.values()) < 2 or time.perf_counter() - started < sizes["speed_budget"]:
+        for key in configs:
+            start = time.perf_counter()
+            call_kernel(args[key])
+            best[key] = min(best[key], time.perf_counter() - start)
+            calls[key] += 1
+    rows = []
+    for memory, T in configs:
+        n_steps = bench_config(memory, T).n_steps
+        rows.append(
+            dict(
+                memory=memory,
+                T=T,
+                n_steps=n_steps,
+                calls=calls[(memory, T)],
+                steps_per_s=n_steps / best[(memory, T)],
+            )
+        )
+    for r in rows:
+        first = next(x for x in rows if x["memory"] == r["memory"])
+        r["relative_to_first_T"] = r["steps_per_s"] / first["steps_per_s"]
+    return rows
+
+
+def bench_memory_accuracy(sizes) -> list[dict]:
+    """How far the default memory is from the direct full GL sum (docs/model.md §5).
+
+    For each horizon, β and definition: the closed-loop x = sig(e)^ν of a full-memory run (SF,
+    no noise), then ``max_k |y_k − y_direct_k| / max_k |y_direct_k|`` per joint (the larger
+    joint is reported) for y = D^{β−1} x (``int_error``) and y = D^β x (``der_error``), with
+    y from :func:`aofstsm.fractional.soe.soe_operator` (the step loop's memory) and y_direct
+    from :func:`aofstsm.gl_operator` (the direct sum, each operator with its own weights);
+    ``weight_error`` is the fit's largest relative weight error over every lag.
+    """
+    from aofstsm.fractional.soe import soe_operator, soe_weight_error
+
+    rows = []
+    memory = RunConfig().memory
+    for T in sizes["accuracy_T"]:
+        for beta in (0.1, 0.5, 0.9, 0.99):
+            config = RunConfig(T=T).replace(**{"controller.beta": beta, "memory.kind": "full"})
+            run = aofstsm.simulate(config)
+            e = run.signal("e")
+            x = np.sign(e) * np.abs(e) ** config.controller.nu
+            h = config.dt
+            for definition in ("riemann_liouville", "caputo"):
+                caputo = definition == "caputo"
+                d_int, d_der = soe_operator(
+                    x, beta, h, memory.soe_exact, memory.soe_terms, caputo=caputo
+                )
+                errors = {"int": 0.0, "der": 0.0}
+                for i in range(x.shape[1]):
+                    for key, alpha, y in (("int", beta - 1.0, d_int), ("der", beta, d_der)):
+                        ref = aofstsm.gl_operator(x[:, i], alpha, h, caputo=caputo)
+                        err = np.max(np.abs(y[:, i] - ref)) / np.max(np.abs(ref))
+                        errors[key] = max(errors[key], float(err))
+                rows.append(
+                    dict(
+                        T=T,
+                        beta=beta,
+                        definition=definition,
+                        int_error=errors["int"],
+                        der_error=errors["der"],
+                        weight_error=soe_weight_error(
+                            beta - 1.0, config.n_steps, memory.soe_exact, memory.soe_terms
+                        ),
+                    )
+                )
+    return rows
+
+
+def default_memory_summary(tables: dict) -> str:
+    """The default memory's goals, as measured in this run (markdown; ``default_memory.md``).
+
+    Goals: ≥ 1e6 steps/s single-threaded at T = 10 s and flat to T = 100 s; within 1e-9 of the
+    direct full GL sum; the engine's batch throughput ≥ 20× JAX's best batch at T = 10 s.
+    """
+    speed = [r for r in tables["default_speed"] if r["memory"] == "soe"]
+    full = [r for r in tables["default_speed"] if r["memory"] == "full"]
+    lines = ["| goal | measured | reached |", "|---|---|---|"]
+    if speed:
+        first = speed[0]
+        lines.append(
+            f"| default memory ≥ 1e6 steps/s, one run, one thread, T = {first['T']:g} s "
+            f"| {first['steps_per_s']:.3e} (table `default_speed`, best of {first['calls']} "
+            f"interleaved calls; full memory {full[0]['steps_per_s']:.3e}) "
+            f"| {'yes' if first['steps_per_s'] >= 1e6 else 'no'} |"
+        )
+    if len(speed) >= 2:
+        last = speed[-1]
+        lines.append(
+            f"| flat from T = {first['T']:g} to {last['T']:g} s (within 10 %) | "
+            f"{last['steps_per_s']:.3e} at T = {last['T']:g} s: "
+            f"{last['relative_to_first_T']:.3f} of T = {first['T']:g} s "
+            f"| {'yes' if last['relative_to_first_T'] >= 0.9 else 'no'} |"
+        )
+    acc = tables["memory_accuracy"]
+    if acc:
+        worst = max(acc, key=lambda r: max(r["int_error"], r["der_error"]))
+        value = max(worst["int_error"], worst["der_error"])
+        lines.append(
+            "| within 1e-9 of the direct GL sum (relative, sup over the run; D^(β−1) x and "
+            "D^β x; β 0.1 … 0.99, RL and Caputo, T = "
+            + ", ".join(f"{T:g}" for T in sorted({r["T"] for r in acc}))
+            + f" s) | worst {value:.1e} (T = {worst['T']:g} s, β = {worst['beta']:g}, "
+            f"{worst['definition']}); fitted weights ≤ {max(r['weight_error'] for r in acc):.1e} "
+            f"| {'yes' if value <= 1e-9 else 'no'} |"
+        )
+    peers = tables["peers"]
+    jax_rows = [r for r in peers if r["peer"] == "jax"]
+    numpy_rows = {r["memory"]: r for r in peers if r["peer"] == "numpy"}
+    engine = peers[0]
+    if jax_rows:
+        best = max(jax_rows, key=lambda r: r["steps_per_s"])
+        ratio = engine["steps_per_s"] / best["steps_per_s"]
+        lines.append(
+            f"| engine batch ({engine['runs']} runs, {engine['threads']} threads, default "
+            f"memory) ≥ 20× JAX's best batch (full memory), T = {engine['T']:g} s | "
+            f"{ratio:.1f}× ({engine['steps_per_s']:.3e} vs {best['steps_per_s']:.3e} steps/s, "
+            f"JAX best at {best['runs']} runs) | {'yes' if ratio >= 20 else 'no'} |"
+        )
+    else:
+        lines.append("| engine batch ≥ 20× JAX's best batch | jax not installed: skipped | – |")
+    if "full" in numpy_rows:
+        ratio = engine["steps_per_s"] / numpy_rows["full"]["steps_per_s"]
+        lines.append(
+            f"| engine batch over the NumPy loop (one run, full memory) | {ratio:.0f}× "
+            f"({numpy_rows['full']['steps_per_s']:.3g} steps/s) | – |"
+        )
+    return "\n".join(lines)
+
+
 _READY_SCRIPT = (
     "import json, time; t0 = time.perf_counter(); import aofstsm; "
     "info = aofstsm.ensure_compiled(); "
@@ -517,6 +748,13 @@ def run(
         tables["numpy"] = bench_numpy(sizes, tables["single"])
     finally:
         numba.set_num_threads(previous_threads)
+    numba.set_num_threads(1)
+    try:
+        tables["default_speed"] = bench_default_speed(sizes)
+    finally:
+        numba.set_num_threads(previous_threads)
+    tables["peers"] = bench_peers(sizes, tables["numpy"])
+    tables["memory_accuracy"] = bench_memory_accuracy(sizes)
     tables["startup"] = bench_startup()  # subprocesses with their own, fresh Numba cache
     report = dict(
         command="python -m benchmarks.run"
@@ -545,6 +783,9 @@ def run(
     text.append(f"load average (1, 5, 15 min): at start {load_at_start}, at end {load_at_end}")
     for name in COLUMNS:
         text += ["", format_table(name, tables[name])]
+    summary = default_memory_summary(tables)
+    text += ["", "**default memory: goals**", "", summary]
+    (out / "default_memory.md").write_text(summary + "\n")
     (out / "tables.md").write_text("\n".join(text) + "\n")
     if print_tables:
         print("\n".join(text))

@@ -16,14 +16,17 @@ controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KI
   relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (SPEC §5, checked in the tests with
   :func:`window_truncation_error`). D^β is summed with its own weights, since the identity does
   not hold for a truncated sum.
-- ``soe`` (K exact weights plus M exponentials fitted to the tail j ≥ K, SPEC §5; the fit is in
-  :mod:`aofstsm.fractional.soe`): a doubled ring buffer of the last K samples for the exact part
-  and one state per exponential and joint, ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}``, so a step costs
-  O(K + M) at any horizon. The approximated sum is again one convolution with fixed weights, so
-  the identity ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes
-  from the same history at no extra cost. NOTE: fit error. ≤ ~1e-6 relative on the tail weights
-  for K = 64, M = 20, N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`); the tests bound
-  the operator against full memory on the controller's own signal.
+- ``soe`` (the default; K exact weights plus M exponentials fitted to the tail j ≥ K,
+  docs/model.md §5; the fit is in :mod:`aofstsm.fractional.soe`): a doubled ring buffer of the
+  last K samples for the exact part and one state per exponential and joint,
+  ``U_{m,k} = r_m U_{m,k−1} + x_{k−K}``, so a step costs O(K + M) at any horizon. The
+  approximated sum is again one convolution with fixed weights, so the identity
+  ``D^β x_k = (D^{β−1} x_k − D^{β−1} x_{k−1}) / h`` holds for it exactly: D^β comes from the same
+  history at no extra cost. NOTE: fit error. With the defaults (K = 32, M = 44) the tail weights
+  are within ~1e-11 relative for N ≤ 1e5 (:func:`aofstsm.fractional.soe.soe_weight_error`),
+  and the tests bound both operators against the direct full sum on closed-loop signals (1e-9
+  relative, sup over the run; measured ≤ 4e-11: ``python -m benchmarks.run``, table
+  ``memory_accuracy``).
 
 The family contract, written down once, is :func:`memory_step`'s signature; the per-kind sizes
 come from :func:`buffer_length` and :func:`weights_length`, and the per-run coefficient row
@@ -76,6 +79,26 @@ def _dot(w, buf, start, m):
         j += 4
     while j < n_terms:
         a0 += w[j] * buf[start + j]
+        j += 1
+    return (a0 + a1) + (a2 + a3)
+
+
+@njit(inline="always")
+def _dot_at(a, a_start, b, b_start, n_terms):
+    """Σ_{j<n_terms} a[a_start + j] b[b_start + j], four partial sums as in :func:`_dot`."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    j = 0
+    while j + 4 <= n_terms:
+        a0 += a[a_start + j] * b[b_start + j]
+        a1 += a[a_start + j + 1] * b[b_start + j + 1]
+        a2 += a[a_start + j + 2] * b[b_start + j + 2]
+        a3 += a[a_start + j + 3] * b[b_start + j + 3]
+        j += 4
+    while j < n_terms:
+        a0 += a[a_start + j] * b[b_start + j]
         j += 1
     return (a0 + a1) + (a2 + a3)
 
@@ -154,13 +177,13 @@ def memory_step(
         for i in range(n):
             # The slot x_k overwrites holds x_{k−K} (zero while k < K): it enters the tail now.
             leaving = hist[i, pos]
-            tail = 0.0
+            # Two passes, because the state update has no carried dependency (it vectorizes)
+            # while the tail sum is a reduction (four accumulators in _dot_at).
             for j in range(n_terms):
-                u = coef[j] * hist[i, states + j] + leaving
-                hist[i, states + j] = u
-                tail += coef[n_terms + j] * u
+                hist[i, states + j] = coef[j] * hist[i, states + j] + leaving
             hist[i, pos] = x[i]
             hist[i, pos + n_exact] = x[i]
+            tail = _dot_at(coef, n_terms, hist[i], states, n_terms)
             value = scale_int * (_dot(w_int, hist[i], pos, m) + tail)
             out_int[i] = value
             # Exact for the approximated sum too: it is a convolution with fixed weights.
@@ -180,14 +203,17 @@ def memory_step(
 
 @njit
 def _gl_series(x, w, scale, window_length):
+    """``scale Σ_{j=0}^{m} w_j x_{k−j}`` at every k: the direct sum (O(n m)).
+
+    The samples are reversed once so that both operands of each sum run forwards, as in the
+    step loop's :func:`_dot` (four partial sums): seconds at n = 1e5 with full memory.
+    """
     n = x.shape[0]
+    xr = x[::-1].copy()  # xr[n − 1 − k + j] = x_{k−j}
     out = np.empty(n)
     for k in range(n):
         m = k if (window_length <= 0 or k < window_length - 1) else window_length - 1
-        acc = 0.0
-        for j in range(m + 1):
-            acc += w[j] * x[k - j]
-        out[k] = scale * acc
+        out[k] = scale * _dot(w, xr, n - 1 - k, m)
     return out
 
 

@@ -11,18 +11,30 @@ so that the tail sum ``Σ_{j=K}^{k} w_j x_{k−j} ≈ Σ_m b_m U_{m,k}`` with on
 
 The fit (here, above the kernel, once per distinct (α, N, K, M), cached): a fixed geometric grid
 of decay rates ``s_m`` from ``SOE_RATE_LOW / (N − K)`` (slower than the horizon: the nearly
-constant part of the tail) to ``SOE_RATE_HIGH / K`` (as fast as the weights change just past the
-exact window), and the amplitudes ``b_m`` from a linear least-squares fit of the *relative* error
-``(ŵ_j − w_j) / w_j`` on every lag up to 128 plus 600 log-spaced lags up to N − K − 1 (solved by
-:func:`_lstsq`). The
-weights of order α ∈ (−1, 0) are completely monotone in j (they are a Laplace transform,
-``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why a handful of
-exponentials on a geometric grid represents them to ~1e-7 over several decades of lag.
+constant part of the tail) to ``SOE_RATE_HIGH / K`` (fast enough for the weights' steepest
+change, just past the exact window), and the amplitudes ``b_m`` from a linear least-squares fit
+of the *relative* error ``(ŵ_j − w_j) / w_j`` on every lag up to 128 plus 600 log-spaced lags up
+to N − K − 1 (solved by :func:`_lstsq`). The weights of order α ∈ (−1, 0) are completely
+monotone in j: they are the moments ``w_j = ∫_0^1 t^j dμ(t)`` of a positive measure
+(``w_j = sin(−πα)/π ∫_0^∞ e^{−s(j−α)} (1 − e^{−s})^α ds``), which is why exponentials on a
+geometric grid of rates represent them to near rounding over many decades of lag.
+
+Accuracy of the default (K = 32, M = 44): the largest relative weight error over every lag
+K ≤ j < N is ≤ 1.3e-11 for N ≤ 1e5 (worst at small β), ≤ 3.3e-11 at N = 2e5 and ≤ 1e-10 at
+N = 1e6, for β from 0.01 to 0.999 (:func:`soe_weight_error`, ``tests/test_soe.py``; it varies
+with N because the fixed grid moves with N − K). With the earlier grid (0.2/(N − K) … 8/K)
+the error was set by the fast end: ~1e-6 with 20 terms, ~1e-7 with 40, whatever M; widening the
+grid to 24/K took it to ~1e-12 … 1e-11. On closed-loop signals the operator stays within 4e-11
+of the direct full GL sum (relative, sup over the run) for D^{β−1} x and D^β x alike, at T = 10
+and 100 s, Riemann–Liouville and Caputo (``python -m benchmarks.run``, table
+``memory_accuracy``).
 
 NOTE: the amplitudes of a least-squares fit on a fixed grid may alternate in sign; the worst
-cancellation ``Σ|b_m| / |Σ b_m|`` seen for K = 64, M = 20, 100 ≤ N ≤ 1e5, 0.05 ≤ β ≤ 0.99 is
-~2e4, i.e. ~4e-12 of roundoff in the tail sum. :func:`soe_weight_error` reports the fit's
-largest relative weight error on every lag, and the tests check the operator against full memory.
+cancellation ``Σ|b_m| / |Σ b_m|`` seen for the default over 1e2 ≤ N ≤ 1e6, 0.01 ≤ β ≤ 0.999 is
+~10, i.e. ~1e-15 of roundoff in the tail sum. Past N = 1e6 the error grows (raise
+``memory.soe_terms``; check with :func:`soe_weight_error`). NOTE: the grid is set for the
+default M; with far fewer terms it spreads them too thin (M = 20: 1.6e-5 at N = 1e5, where the
+earlier grid gave 1e-6).
 """
 
 from __future__ import annotations
@@ -32,11 +44,12 @@ from functools import lru_cache
 import numpy as np
 
 from aofstsm._jit import njit
+from aofstsm.fractional.gl import SOE, buffer_length, gl_weights, memory_step, weights_length
 
 #: Slowest decay rate, in units of 1 / (N − K).
-SOE_RATE_LOW = 0.2
+SOE_RATE_LOW = 0.1
 #: Fastest decay rate, in units of 1 / K.
-SOE_RATE_HIGH = 8.0
+SOE_RATE_HIGH = 24.0
 #: Lags fitted one by one before the log-spaced sample starts.
 _DENSE_LAGS = 128
 _LOG_LAGS = 600
@@ -86,21 +99,82 @@ def _householder(A, b):
             b[i] -= dot * v[i]
 
 
+@njit
+def _jacobi_min_norm(R, b, rcond):
+    """Minimum-norm least squares of a small ``R x ≈ b`` by one-sided (Hestenes) Jacobi SVD.
+
+    Plane rotations orthogonalise the columns of R (R V = U Σ, V accumulated); then
+    ``x = Σ_{σ_i > rcond σ_max} V_i (R V)_iᵀ b / σ_i²``. Jacobi is as accurate as LAPACK's SVD
+    for the singular values that matter here (relative accuracy) and, jitted, takes ~1 ms for
+    44 × 44. The columns of R and V are kept as rows (``C = Rᵀ``, ``W = Vᵀ``) so that every
+    rotation runs over contiguous memory.
+    """
+    r, n = R.shape
+    C = R.T.copy()
+    W = np.eye(n)
+    eps = np.finfo(np.float64).eps
+    for _sweep in range(60):
+        rotated = False
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(r):
+                    alpha += C[p, i] * C[p, i]
+                    beta += C[q, i] * C[q, i]
+                    gamma += C[p, i] * C[q, i]
+                if alpha == 0.0 or beta == 0.0 or abs(gamma) <= eps * np.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / np.sqrt(1.0 + t * t)
+                s = c * t
+                for i in range(r):
+                    cp = C[p, i]
+                    C[p, i] = c * cp - s * C[q, i]
+                    C[q, i] = s * cp + c * C[q, i]
+                for i in range(n):
+                    wp = W[p, i]
+                    W[p, i] = c * wp - s * W[q, i]
+                    W[q, i] = s * wp + c * W[q, i]
+        if not rotated:
+            break
+    sigma2 = np.zeros(n)
+    for j in range(n):
+        for i in range(r):
+            sigma2[j] += C[j, i] * C[j, i]
+    cut = (rcond * np.sqrt(sigma2.max())) ** 2
+    x = np.zeros(n)
+    for j in range(n):
+        if sigma2[j] > cut and sigma2[j] > 0.0:
+            proj = 0.0
+            for i in range(r):
+                proj += C[j, i] * b[i]
+            coef = proj / sigma2[j]
+            for i in range(n):
+                x[i] += W[j, i] * coef
+    return x
+
+
 def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Minimum-norm least squares, as ``np.linalg.lstsq(A, b, rcond=None)``, for tall thin A.
 
-    Householder QR (jitted: ~0.1 ms for 728 × 20), then a truncated SVD of the small n × n R.
-    NOTE: not ``np.linalg.lstsq`` itself: on a loaded 2-core machine OpenBLAS's threads made
-    that one call take 0.1–0.2 s instead of ~2 ms (measured), longer than the run it serves.
+    Householder QR (jitted: ~0.1 ms for 728 × 44), then a jitted Jacobi SVD of the small R.
+    NOTE: no LAPACK call at all: on a loaded 2-core machine OpenBLAS's threads made
+    ``np.linalg.lstsq`` take 0.1–0.2 s instead of ~2 ms, and ``np.linalg.svd`` of a 44 × 44 R
+    0.1 s (both measured), longer than the run the fit serves.
     """
     A = np.array(A, dtype=np.float64)
     b = np.array(b, dtype=np.float64)
     m, n = A.shape
     _householder(A, b)
-    R = np.triu(A[:n, :n])
-    U, sv, Vt = np.linalg.svd(R)
-    keep = sv > np.finfo(np.float64).eps * max(m, n) * sv[0]
-    return Vt[keep].T @ ((U[:, keep].T @ b[:n]) / sv[keep])
+    # R is n × n, or m × n (upper trapezoidal) when there are fewer rows than unknowns (a
+    # horizon only a few lags past the exact window): then the minimum-norm solution.
+    r = min(m, n)
+    R = np.ascontiguousarray(np.triu(A[:r, :n]))
+    return _jacobi_min_norm(R, np.ascontiguousarray(b[:r]), np.finfo(np.float64).eps * max(m, n))
 
 
 @lru_cache(maxsize=256)
@@ -148,12 +222,20 @@ def soe_fit(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> np.ndarra
     return coeffs
 
 
-def soe_tail(coeffs: np.ndarray, n_lags: int) -> np.ndarray:
-    """The fitted tail ``ŵ_{K+d}`` for d = 0 … n_lags − 1 (for reports and tests)."""
+def soe_tail(coeffs: np.ndarray, n_lags: int, chunk: int = 1 << 15) -> np.ndarray:
+    """The fitted tail ``ŵ_{K+d}`` for d = 0 … n_lags − 1 (for reports and tests).
+
+    Evaluated ``chunk`` lags at a time, so that N = 1e6 lags × M terms never sits in memory.
+    """
     n_terms = coeffs.shape[0] // 2
     r, b = coeffs[:n_terms], coeffs[n_terms:]
-    d = np.arange(n_lags, dtype=np.float64)
-    return np.exp(np.outer(d, np.log(np.where(r > 0, r, 1.0)))) @ np.where(r > 0, b, 0.0)
+    log_r = np.log(np.where(r > 0, r, 1.0))
+    b = np.where(r > 0, b, 0.0)
+    out = np.empty(n_lags)
+    for start in range(0, n_lags, chunk):
+        d = np.arange(start, min(start + chunk, n_lags), dtype=np.float64)
+        out[start : start + d.size] = np.exp(np.outer(d, log_r)) @ b
+    return out
 
 
 def soe_weight_error(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> float:
@@ -164,3 +246,67 @@ def soe_weight_error(alpha: float, n_steps: int, n_exact: int, n_terms: int) -> 
     w = gl_weights_np(alpha, n_steps)[n_exact:]
     approx = soe_tail(soe_fit(float(alpha), int(n_steps), int(n_exact), int(n_terms)), d_max + 1)
     return float(np.max(np.abs(approx - w) / np.abs(w)))
+
+
+@njit
+def _drive_soe(x, coef, w_int, beta, h):
+    """Feed ``x`` (n_samples, n) through :func:`memory_step` (SOE) as the step loop does."""
+    n_steps, n = x.shape
+    n_exact = w_int.shape[0]
+    n_terms = coef.shape[0] // 2
+    hist = np.zeros((n, buffer_length(SOE, n_steps, 0, n_exact, n_terms)))
+    prev = np.zeros(n)
+    d_int = np.empty((n_steps, n))
+    d_der = np.empty((n_steps, n))
+    scale_int = h ** (1.0 - beta)
+    scale_der = h ** (-beta)
+    for k in range(n_steps):
+        memory_step(
+            SOE, k, x[k], hist, w_int, w_int[:0], coef, scale_int, scale_der, h, prev,
+            d_int[k], d_der[k],
+        )  # fmt: skip
+    return d_int, d_der
+
+
+def soe_operator(x, beta, h, n_exact=32, n_terms=44, caputo=False):
+    """What the default memory computes on a sampled signal: ``D^{β−1} x`` and ``D^β x``.
+
+    The same :func:`aofstsm.fractional.gl.memory_step` the step loop calls, with the same fit;
+    :func:`aofstsm.fractional.gl.gl_operator` is the direct sum to compare with.
+
+    Parameters
+    ----------
+    x : array_like, shape (n_samples,) or (n_samples, n)
+        Samples ``x(t_k)``, ``t_k = k h``, from t = 0 (one column per joint).
+    beta : float
+        Order, 0 < β < 1.
+    h : float
+        Sample step, > 0.
+    n_exact, n_terms : int
+        K exact weights and M exponentials (``memory.soe_exact``, ``memory.soe_terms``).
+    caputo : bool
+        Subtract x(0) first (``memory.definition = caputo``).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``D^{β−1} x`` and ``D^β x``, each of the shape of ``x``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim not in (1, 2):
+        raise ValueError(f"x must be 1- or 2-dimensional, got shape {x.shape}")
+    if not 0.0 < beta < 1.0:
+        raise ValueError(f"beta = {beta!r} is not allowed: must be 0 < beta < 1")
+    if not h > 0:
+        raise ValueError(f"h = {h!r} is not allowed: h must be > 0")
+    for name, value in (("n_exact", n_exact), ("n_terms", n_terms)):
+        if int(value) != value or value < 1:
+            raise ValueError(f"{name} = {value!r} is not allowed: must be an integer >= 1")
+    samples = np.ascontiguousarray(x.reshape(x.shape[0], -1))
+    if caputo and samples.shape[0]:
+        samples = samples - samples[0]
+    n_steps = samples.shape[0]
+    coef = np.array(soe_fit(float(beta) - 1.0, n_steps, int(n_exact), int(n_terms)))
+    w_int = gl_weights(float(beta) - 1.0, weights_length(SOE, n_steps, 0, int(n_exact)))
+    d_int, d_der = _drive_soe(samples, coef, w_int, float(beta), float(h))
+    return d_int.reshape(x.shape), d_der.reshape(x.shape)
