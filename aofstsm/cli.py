@@ -81,7 +81,7 @@ def run_job(
     if root is not None and resume and rid in dataset.written_run_ids(root):
         out(f"run {rid} is already in {root}/summary (resume): not simulated again")
         return None
-    info = ensure_compiled()
+    info = ensure_compiled(config)
     out(f"kernel ready in {info.seconds:.2f} s ({'cache' if info.from_cache else 'compiled'})")
     start = time.perf_counter()
     result = simulate(config)

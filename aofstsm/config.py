@@ -18,11 +18,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any
 
-from aofstsm.controllers import CONTROLLER_KINDS
+from aofstsm import family
 from aofstsm.fractional import MEMORY_KINDS
 from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
 from aofstsm.plants import PLANT_KINDS
-from aofstsm.trajectories import TRAJECTORY_JOINTS, TRAJECTORY_KINDS
 
 PerJoint = float | Sequence[float]
 
@@ -120,6 +119,8 @@ class TrajectoryConfig:
     goal: PerJoint = 0.0
     t_start: float = 0.0
     duration: float = 1.0
+    #: A user member's parameters (its PARAMS, :mod:`aofstsm.family`).
+    params: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -147,6 +148,9 @@ class ControllerConfig:
     rho: float = 0.5
     #: FONFTSM only: adaptation rate μ ≥ 0 of K̂2; None = γ ("same as proposed").
     mu: float | None = None
+    #: A user member's parameters (its PARAMS, :mod:`aofstsm.family`); built-in members read
+    #: the fields above.
+    params: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -309,7 +313,9 @@ def load_arm(path, **changes) -> PlantConfig:
 
 
 def _plain(value):
-    """Lists (from YAML/OmegaConf) become tuples so configs stay hashable and frozen."""
+    """Lists (from YAML/OmegaConf) become tuples so configs stay frozen; mappings plain dicts."""
+    if isinstance(value, Mapping) or type(value).__name__ == "DictConfig":
+        return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)) or type(value).__name__ == "ListConfig":
         return tuple(_plain(v) for v in value)
     return value
@@ -328,6 +334,8 @@ def to_dict(config) -> dict:
             return {f.name: conv(getattr(v, f.name)) for f in fields(v)}
         if isinstance(v, tuple):
             return [conv(x) for x in v]
+        if isinstance(v, dict):
+            return {k: conv(x) for k, x in v.items()}
         return v
 
     return conv(config)
@@ -508,6 +516,35 @@ def sigma_rows(name, v, n):
     raise ConfigError(name, v, f"3 numbers, or {n} rows of 3 numbers (one row per joint)")
 
 
+def _member(family_name, kind):
+    """The member module of ``kind`` (:mod:`aofstsm.family`), or a ConfigError naming the key."""
+    if not isinstance(kind, str):
+        raise ConfigError(f"{family_name}.kind", kind, f"one of {family.names(family_name)}")
+    try:
+        return family.resolve(family_name, kind)
+    except family.MemberError as err:
+        allowed = str(err).split("is not allowed: ")[-1]
+        raise ConfigError(f"{family_name}.kind", kind, allowed) from None
+
+
+def _member_params(family_name, member, group, n):
+    """The member's declared parameters (:mod:`aofstsm.family`): a built-in member's fields of
+    the group are checked above; what it or a user member reads from ``group.params`` here."""
+    if not isinstance(group.params, Mapping):
+        raise ConfigError(f"{family_name}.params", group.params, "a mapping of parameters")
+    builtin = family.is_builtin(family_name, group.kind)
+    params = getattr(member, "PARAMS", None)
+    if params is None:
+        if group.params:
+            raise ConfigError(
+                f"{family_name}.params", group.params, f"empty: {group.kind!r} declares none"
+            )
+        return
+    source = family.member_source(member, group, builtin)
+    own = [p for p in params if not (builtin and hasattr(group, p.name))]
+    family.validate_params(own, {p.name: source[p.name] for p in own}, f"{family_name}.params.", n)
+
+
 def validate(config: RunConfig) -> RunConfig:
     """Check every field of ``config`` (types, ranges, options; SPEC §7). Returns it unchanged.
 
@@ -544,8 +581,8 @@ def validate(config: RunConfig) -> RunConfig:
             _per_joint(f"plant.{name}", getattr(p, name), n)
 
     tr = config.trajectory
-    _choice("trajectory.kind", tr.kind, TRAJECTORY_KINDS)
-    need = TRAJECTORY_JOINTS[tr.kind]
+    trajectory = _member("trajectory", tr.kind)
+    need = trajectory.JOINTS
     if need and need != n:
         raise ConfigError(
             "trajectory.kind",
@@ -560,9 +597,10 @@ def validate(config: RunConfig) -> RunConfig:
         _per_joint("trajectory.goal", tr.goal, n)
         _number("trajectory.t_start", tr.t_start, low=0.0, low_open=False)
         _number("trajectory.duration", tr.duration, low=0.0)
+    _member_params("trajectory", trajectory, tr, n)
 
     c = config.controller
-    _choice("controller.kind", c.kind, CONTROLLER_KINDS)
+    controller = _member("controller", c.kind)
     _number("controller.beta", c.beta, low=0.0, high=1.0)
     _number("controller.nu", c.nu, low=0.0, high=1.0)
     for name in ("k1_bar", "k2_bar", "k1", "k2", "N"):
@@ -576,6 +614,7 @@ def validate(config: RunConfig) -> RunConfig:
     _number("controller.rho", c.rho, low=0.0, high=1.0)
     if c.mu is not None:
         _number("controller.mu", c.mu, low=0.0, low_open=False)
+    _member_params("controller", controller, c, n)
 
     o = config.observer
     _choice("observer.feedback", o.feedback, FEEDBACK_KINDS)

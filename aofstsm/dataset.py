@@ -121,7 +121,10 @@ _SCALAR = {
 
 
 def _flat_sequence(name, value, out):
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, dict):  # a user member's parameters (controller.params, ...)
+        for key, v in value.items():
+            _flat_sequence(f"{name}.{key}", v, out)
+    elif isinstance(value, (list, tuple)):
         for i, v in enumerate(value):
             _flat_sequence(f"{name}[{i}]", v, out)
     else:

@@ -2,13 +2,13 @@
 
 :func:`simulate` runs one config, :func:`simulate_batch` many; both validate every config before
 anything is compiled, group the runs that share a structure (plant/controller/observer kinds,
-dt, T, outputs) and call the one batch kernel :func:`aofstsm.kernels.loop.run_batch` per group,
+dt, T, outputs) and call the batch kernel of the group's members (generated from
+:mod:`aofstsm.kernels.loop_template` by :mod:`aofstsm.kernels.codegen`) per group,
 so a batch of 1 and a batch of 10,000 go through the same code.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 from collections.abc import Iterable, Sequence
@@ -18,18 +18,14 @@ import numba
 import numpy as np
 
 from aofstsm import config as cfg
+from aofstsm import family
 from aofstsm import metrics as met
-from aofstsm.controllers import CONTROLLER_KINDS
-from aofstsm.controllers.super_twisting import N_JOINT_GAINS
 from aofstsm.fractional import MEMORY_KINDS
 from aofstsm.fractional.soe import soe_fit
+from aofstsm.kernels import codegen
 from aofstsm.kernels import layout as L
-from aofstsm.kernels.loop import run_batch
 from aofstsm.noise import noise_sigma
-from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
-from aofstsm.plants import PLANT_KINDS, serial, two_link
 from aofstsm.result import BatchResult, Result
-from aofstsm.trajectories import TRAJECTORY_KINDS, parameter_rows
 
 log = logging.getLogger("aofstsm")
 
@@ -45,67 +41,45 @@ class CompileInfo:
     from_cache: bool
 
 
-_compile_info: CompileInfo | None = None
+#: How each member set's kernel became ready in this process (first call measured).
+_compile_info: dict = {}
 
 
 def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
-    """The plant's parameter row (layouts in :mod:`aofstsm.plants.two_link` and
-    :mod:`aofstsm.plants.serial`; its length depends on the kind and, for serial arms, on n)."""
-    if plant.kind == "serial":
-        n = len(plant.links)
-        links = []
-        for i, link in enumerate(plant.links):
-            row = dataclasses.asdict(link)
-            row["Tc"] = cfg.coulomb_pair(f"plant.links[{i}].Tc", link.Tc)
-            links.append(row)
-        disturbance = np.stack(
-            [
-                cfg._per_joint(f"plant.{name}", getattr(plant, name), n)
-                for name in (
-                    "disturbance_viscous",
-                    "disturbance_amplitude",
-                    "disturbance_frequency",
-                )
-            ],
-            axis=1,
-        )
-        return serial.pack_row(
-            plant.convention,
-            plant.gravity_vector,
-            plant.coulomb_velocity,
-            plant.disturbance_scale,
-            links,
-            disturbance,
-        )
-    row = np.empty(two_link.N_PARAMS)
-    for idx, name in enumerate(two_link.PARAM_NAMES[:7]):
-        row[idx] = float(getattr(plant, name))
-    row[two_link.GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
-    row[two_link.DISTURBANCE_SCALE] = float(plant.disturbance_scale)
-    return row
+    """The plant's parameter row (its member's ``pack``: layouts in
+    :mod:`aofstsm.plants.two_link` and :mod:`aofstsm.plants.serial`)."""
+    return family.resolve("plant", plant.kind).pack(cfg.RunConfig(plant=plant))
 
 
 def trajectory_rows(c: cfg.RunConfig) -> np.ndarray:
-    """The run's (n, K) trajectory block (layout in :mod:`aofstsm.trajectories`)."""
+    """The run's (n, K) trajectory block (its member's ``pack``, or its declared PARAMS)."""
     tr = c.trajectory
-    n = c.n_joints
-    if tr.kind == "sines":
-        return parameter_rows(
-            "sines",
-            n,
-            offset=cfg._per_joint("trajectory.offset", tr.offset, n),
-            terms=cfg.sine_terms(tr, n),
-        )
-    if tr.kind == "min_jerk":
-        return parameter_rows(
-            "min_jerk",
-            n,
-            start=cfg._per_joint("trajectory.start", tr.start, n),
-            goal=cfg._per_joint("trajectory.goal", tr.goal, n),
-            t_start=tr.t_start,
-            duration=tr.duration,
-        )
-    return parameter_rows(tr.kind, n)
+    member = family.resolve("trajectory", tr.kind)
+    if hasattr(member, "PARAMS"):
+        source = family.member_source(member, tr, family.is_builtin("trajectory", tr.kind))
+        return family.pack_params(member.PARAMS, source, "trajectory.params.", c.n_joints)
+    return member.pack(tr, c.n_joints)
+
+
+def controller_rows(c: cfg.RunConfig) -> np.ndarray:
+    """The run's (n, P) controller block, from its member's declared PARAMS."""
+    ct = c.controller
+    member = family.resolve("controller", ct.kind)
+    builtin = family.is_builtin("controller", ct.kind)
+    source = family.member_source(member, ct, builtin)
+    prefix = "controller." if builtin else "controller.params."
+    return family.pack_params(member.PARAMS, source, prefix, c.n_joints)
+
+
+def members(c: cfg.RunConfig) -> codegen.Members:
+    """The compile-time choices of ``c``'s kernel."""
+    return codegen.Members(
+        controller=c.controller.kind,
+        observer=c.observer.feedback,
+        trajectory=c.trajectory.kind,
+        plant=c.plant.kind,
+        memory=MEMORY_KINDS[c.memory.kind],
+    )
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:
@@ -129,12 +103,6 @@ def structure_key(c: cfg.RunConfig) -> tuple:
 
 def _structure_array(c: cfg.RunConfig) -> np.ndarray:
     s = np.zeros(len(L.STRUCTURE_NAMES), dtype=np.int64)
-    s[L.K_PLANT] = PLANT_KINDS[c.plant.kind]
-    s[L.K_TRAJECTORY] = TRAJECTORY_KINDS[c.trajectory.kind]
-    s[L.K_CONTROLLER] = CONTROLLER_KINDS[c.controller.kind]
-    s[L.K_FEEDBACK] = FEEDBACK_KINDS[c.observer.feedback]
-    s[L.K_DISCRETIZATION] = DISCRETIZATIONS[c.observer.discretization]
-    s[L.K_MEMORY] = MEMORY_KINDS[c.memory.kind]
     s[L.K_CAPUTO] = 1 if c.memory.definition == "caputo" else 0
     s[L.K_DECIMATION] = int(c.output.decimation)
     return s
@@ -157,19 +125,22 @@ class KernelArgs:
     plant_params: np.ndarray
     run_params: np.ndarray
     run_ints: np.ndarray
-    joint_gains: np.ndarray
+    controller_params: np.ndarray
     observer_params: np.ndarray
     initial_state: np.ndarray
     memory_coeffs: np.ndarray
     n_records: int
     trajectory_params: np.ndarray
+    members: codegen.Members
 
     def allocate_outputs(self):
+        """Outputs as the kernel expects them: status NOT_RUN and t_stop NaN until a run
+        writes its own (the status interface, :mod:`aofstsm.kernels.layout`)."""
         B, n = self.initial_state.shape[:2]
         return (
             np.full((B, n, met.N_METRICS), np.nan),
-            np.zeros(B, dtype=np.int64),
-            np.zeros(B),
+            np.full(B, L.STATUS_NOT_RUN, dtype=np.int64),
+            np.full(B, np.nan),
             np.zeros((B, self.n_records, n, len(L.SIGNAL_NAMES))),
         )
 
@@ -184,28 +155,26 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     trajectory_params = np.zeros((B, n, max(b.shape[1] for b in blocks)))
     run_params = np.empty((B, len(L.RUN_PARAM_NAMES)))
     run_ints = np.empty((B, len(L.RUN_INT_NAMES)), dtype=np.int64)
-    joint_gains = np.empty((B, n, N_JOINT_GAINS))
-    observer_params = np.empty((B, n, len(L.OBSERVER_PARAM_NAMES)))
+    cblocks = [controller_rows(c) for c in configs]
+    controller_params = np.zeros((B, n, max(b.shape[1] for b in cblocks)))
+    observer = family.resolve("observer", first.observer.feedback)
+    oblocks = [observer.pack(c.observer, n) for c in configs]
+    observer_params = np.zeros((B, n, max(b.shape[1] for b in oblocks)))
     initial_state = np.empty((B, n, 2))
     memory_coeffs = np.zeros((B, 2 * first.memory.soe_terms if first.memory.kind == "soe" else 0))
     for r, c in enumerate(configs):
         plant_params[r] = plant_row(c.plant)
         trajectory_params[r, :, : blocks[r].shape[1]] = blocks[r]
         ct = c.controller
+        controller_params[r, :, : cblocks[r].shape[1]] = cblocks[r]
+        observer_params[r, :, : oblocks[r].shape[1]] = oblocks[r]
         run_params[r, L.R_BETA] = ct.beta
-        run_params[r, L.R_NU] = ct.nu
-        run_params[r, L.R_ZETA] = ct.zeta
-        run_params[r, L.R_GAMMA] = ct.gamma
         run_params[r, L.R_NOISE_SIGMA] = (
             noise_sigma(c.noise.power, c.noise.sample_time) if c.noise.power > 0 else 0.0
         )
         run_params[r, L.R_TRANSIENT] = c.metrics.transient
         run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
         run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
-        run_params[r, L.R_GAMMA1] = ct.gamma1
-        run_params[r, L.R_GAMMA2] = ct.nu if ct.gamma2 is None else ct.gamma2
-        run_params[r, L.R_RHO] = ct.rho
-        run_params[r, L.R_MU] = ct.gamma if ct.mu is None else ct.mu
         run_ints[r, L.I_WINDOW] = c.memory.window_length
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed
@@ -215,11 +184,6 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
             memory_coeffs[r] = soe_fit(
                 float(ct.beta) - 1.0, c.n_steps, int(c.memory.soe_exact), int(c.memory.soe_terms)
             )
-        for g, name in enumerate(("k1_bar", "k2_bar", "k1", "k2", "N")):
-            joint_gains[r, :, g] = cfg._per_joint(f"controller.{name}", getattr(ct, name), n)
-        joint_gains[r, :, 5:8] = cfg.sigma_rows("controller.sigma_hat0", ct.sigma_hat0, n)
-        observer_params[r, :, L.O_L] = cfg._per_joint("observer.L", c.observer.L, n)
-        observer_params[r, :, L.O_LAMBDA0 : L.O_LAMBDA2 + 1] = c.observer.lambdas
         initial_state[r, :, 0] = cfg._per_joint("plant.q0", c.plant.q0, n)
         initial_state[r, :, 1] = cfg._per_joint("plant.qdot0", c.plant.qdot0, n)
     return KernelArgs(
@@ -229,51 +193,83 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         plant_params,
         run_params,
         run_ints,
-        joint_gains,
+        controller_params,
         observer_params,
         initial_state,
         memory_coeffs,
         _n_records(first),
         trajectory_params,
+        members(first),
     )
 
 
-def call_kernel(args: KernelArgs):
-    """Run the batch kernel on packed arrays; returns (metrics, status, t_stop, timeseries)."""
+def kernel_for(args: KernelArgs):
+    """The batch driver of ``args``'s member set (generated and compiled or loaded once)."""
+    return codegen.kernel(args.members).run_batch
+
+
+def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None):
+    """Run the batch kernel on packed arrays; returns (metrics, status, t_stop, timeseries).
+
+    ``stop_flag`` (int64, shape (1,)): set ``stop_flag[0] = 1`` from another thread to stop the
+    runs (each polls it every ``layout.STOP_POLL_STEPS`` steps; the kernel releases the GIL).
+    """
     outputs = args.allocate_outputs()
-    run_batch(
+    if stop_flag is None:
+        stop_flag = np.zeros(1, dtype=np.int64)
+    kernel_for(args)(
         args.structure,
         args.n_steps,
         args.h,
         args.plant_params,
         args.run_params,
         args.run_ints,
-        args.joint_gains,
+        args.controller_params,
         args.observer_params,
         args.initial_state,
         args.trajectory_params,
         args.memory_coeffs,
         *outputs,
+        stop_flag,
     )
     return outputs
 
 
-def ensure_compiled() -> CompileInfo:
-    """Compile (or load from Numba's cache) the batch kernel once per process, timed."""
-    global _compile_info
-    if _compile_info is None:
-        hits_before = sum(run_batch.stats.cache_hits.values())
-        start = time.perf_counter()
-        call_kernel(kernel_args([cfg.RunConfig(T=1e-3, output=cfg.OutputConfig(timeseries=False))]))
-        seconds = time.perf_counter() - start
-        from_cache = sum(run_batch.stats.cache_hits.values()) > hits_before
-        _compile_info = CompileInfo(seconds, from_cache)
-        log.debug(
-            "kernel ready in %.2f s (%s)",
-            seconds,
-            "loaded from cache" if from_cache else "compiled",
+def _kernel_cache_counts(args: KernelArgs) -> tuple[int, int]:
+    """Numba's (cache hits, cache misses) so far for ``args``'s kernel (both dispatchers)."""
+    module = codegen.kernel(args.members)
+    hits = misses = 0
+    for dispatcher in (module.run_batch, module.simulate_run):
+        hits += sum(dispatcher.stats.cache_hits.values())
+        misses += sum(dispatcher.stats.cache_misses.values())
+    return hits, misses
+
+
+def ensure_compiled(config: cfg.RunConfig | None = None) -> CompileInfo:
+    """Compile (or load from Numba's cache) the kernel of ``config``'s members, timed once per
+    process. Without a config: the first kernel this process made ready, else the paper run's."""
+    if config is None:
+        if _compile_info:
+            return next(iter(_compile_info.values()))
+        config = cfg.RunConfig()
+    key = members(config)
+    if key not in _compile_info:
+        args = kernel_args(
+            [config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))]
         )
-    return _compile_info
+        hits_before, _ = _kernel_cache_counts(args)
+        start = time.perf_counter()
+        call_kernel(args)
+        seconds = time.perf_counter() - start
+        hits, _ = _kernel_cache_counts(args)
+        _compile_info[key] = CompileInfo(seconds, hits > hits_before)
+        log.debug(
+            "kernel %s ready in %.2f s (%s)",
+            key,
+            seconds,
+            "loaded from cache" if hits > hits_before else "compiled",
+        )
+    return _compile_info[key]
 
 
 def _validate_all(configs: Iterable[cfg.RunConfig]) -> list[cfg.RunConfig]:
@@ -315,7 +311,6 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     configs = _validate_all(configs)
     if not configs:
         return BatchResult([])
-    ensure_compiled()
     previous_threads = numba.get_num_threads()
     if threads is not None:
         if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
@@ -330,6 +325,7 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     try:
         for indices in groups.values():
             first = configs[indices[0]]
+            ensure_compiled(first)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
                 if threads is None:

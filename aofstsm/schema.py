@@ -46,6 +46,9 @@ def schema_class(cls, name: str | None = None, extra: dict | None = None):
             specs.append((f.name, sub, dataclasses.field(default_factory=sub)))
         elif hint in (float, int, str, bool):
             specs.append((f.name, hint, dataclasses.field(default=default)))
+        elif isinstance(default, dict):
+            # A user member's parameters: keys are the member's, not the schema's.
+            specs.append((f.name, dict[str, Any], dataclasses.field(default_factory=dict)))
         elif isinstance(default, (list, tuple)):
             specs.append((f.name, Any, dataclasses.field(default_factory=_factory(default))))
         else:

@@ -3,7 +3,7 @@
 This is the code a user translating the paper's MATLAB/Simulink model would write: one Python
 iteration per step, NumPy arrays over the joints, ``np.linalg.solve`` for M(q) q̈ = τ − C q̇ − G − d,
 ``np.dot`` over the stored history for the fractional memory. It follows the kernel's step order
-(``aofstsm/kernels/loop.py``) so that it gives the same trajectory (checked in
+(``aofstsm/kernels/loop_template.py``) so that it gives the same trajectory (checked in
 ``tests/test_benchmarks.py``), and it is the benchmark suite's speed-up reference. It shares
 nothing with the kernel but the config → numbers boundary (:func:`aofstsm.engine.kernel_args`)
 and the SOE fit coefficients; the plant, noise generator, differentiator, memory and controller
@@ -98,7 +98,7 @@ def simulate_numpy(config: cfg.RunConfig) -> dict:
     plant = {name: float(getattr(p, name)) for name in ("m1", "m2", "I1", "I2", "l1", "l2", "g")}
     plant["gravity_as_printed"] = p.gravity == "as_printed"
     plant["disturbance_scale"] = float(p.disturbance_scale)
-    gains = args.joint_gains[0]
+    gains = args.controller_params[0]  # the super-twisting member's row: k1_bar ... sigma
     k1_bar, k2_bar, k1, k2, N_gain = (gains[:, j].copy() for j in range(5))
     sigma_hat = gains[:, 5:8].copy()
     ct = config.controller
@@ -107,7 +107,7 @@ def simulate_numpy(config: cfg.RunConfig) -> dict:
     h, n_steps = float(config.dt), config.n_steps
     output_feedback = config.observer.feedback == "output"
     taylor = config.observer.discretization == "taylor"
-    L_obs = args.observer_params[0, :, 0]
+    L_obs = np.array(cfg._per_joint("observer.L", config.observer.L, 2))
     lam0, lam1, lam2 = config.observer.lambdas
     c0, c1, c2 = lam2 * L_obs ** (1.0 / 3.0), lam1 * np.sqrt(L_obs), lam0 * L_obs
     sigma_noise = float(args.run_params[0, L.R_NOISE_SIGMA])

@@ -1,10 +1,13 @@
-"""Controllers: AOFSTSM and OFSTSM (SPEC §6)."""
+"""Controllers: one member module per controller (contract: :mod:`aofstsm.family`).
 
-from aofstsm.controllers.super_twisting import (
-    CONTROLLER_KINDS,
-    JOINT_GAIN_NAMES,
-    controller_step,
-    sliding_surface,
-)
+Built-in: ``aofstsm`` (the proposed method), ``ofstsm`` (model-based, fixed ς) and ``fonftsm``
+(the comparison controller, a reconstruction); SPEC §6.
+"""
 
-__all__ = ["CONTROLLER_KINDS", "JOINT_GAIN_NAMES", "controller_step", "sliding_surface"]
+from aofstsm.controllers.aofstsm import sig, sliding_surface
+from aofstsm.family import BUILTIN
+
+#: Built-in controller names (user members are named by module path, :mod:`aofstsm.family`).
+CONTROLLER_KINDS = {name: i for i, name in enumerate(BUILTIN["controller"])}
+
+__all__ = ["CONTROLLER_KINDS", "sig", "sliding_surface"]

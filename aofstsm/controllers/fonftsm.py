@@ -1,4 +1,5 @@
-"""FONFTSM, the paper's comparison controller: a reconstruction (SPEC §6).
+"""FONFTSM, the paper's comparison controller: a reconstruction (SPEC §6). A member of the
+controller family (contract: :mod:`aofstsm.family`).
 
 The paper names "FONFTSM (Ahmed et al. 2018b)" but prints none of it. This is SPEC's best public
 reconstruction, after Ahmed, Wang & Tian (J. Vibration and Control, 2018): a model-free,
@@ -22,19 +23,47 @@ the differentiator's z2 at t_k. K̂2 advances by explicit Euler (SPEC §2).
 from __future__ import annotations
 
 from aofstsm._jit import njit
-from aofstsm.controllers.super_twisting import K1, K1_BAR, K2_BAR, N_GAIN, sig
+from aofstsm.family import Param
+from aofstsm.kernels.maths import sig
+
+PARAMS = (
+    Param("k1_bar", 0.1, low=0.0, doc="k̄1, weight of the γ1 term"),
+    Param("k2_bar", 60.0, low=0.0, doc="k̄2, weight of the γ2 term"),
+    Param("k1", 20.0, low=0.0, doc="K1, linear reaching gain"),
+    Param("k2", 10.0, low=0.0, doc="K̂2(0)"),
+    Param("N", 0.1, low=0.0, doc="N, the TDE's constant inertia"),
+    Param("gamma1", 1.5, low=1.0, per_joint=False, doc="γ1 > 1"),
+    Param("gamma2", None, low=0.0, high=1.0, per_joint=False, default_from="nu",
+          doc="γ2 (default ν)"),
+    Param("rho", 0.5, low=0.0, high=1.0, per_joint=False, doc="ρ of K̂2 sig(s)^ρ"),
+    Param("mu", None, low=0.0, low_open=False, per_joint=False, default_from="gamma",
+          doc="μ, adaptation rate of K̂2 (default γ)"),
+    Param("nu", 0.8, low=0.0, high=1.0, per_joint=False, doc="ν (γ2's default)"),
+    Param("gamma", 0.01, low=0.0, low_open=False, per_joint=False, doc="γ (μ's default)"),
+)
+K1_BAR, K2_BAR, K1, K2, N_GAIN, GAMMA1, GAMMA2, RHO, MU = range(9)
+STATE = ("k2_hat", "tde")
+K2_HAT, TDE = 0, 1
+#: Two fractional-memory inputs: sig(e)^{γ1} and sig(e)^{γ2}.
+MEMORY = ("gamma1", "gamma2")
 
 
 @njit(inline="always")
-def fonftsm_step(
-    i, edot, qdd_d, d_int1, d_der1, d_int2, d_der2, qddot_prev, tau_prev, gains, k2_hat, mu, rho, h
-):
-    """Torque of joint ``i``; returns ``(tau_i, s_i, tde_i)`` and advances ``k2_hat[i]``."""
-    k1_bar = gains[i, K1_BAR]
-    k2_bar = gains[i, K2_BAR]
-    N = gains[i, N_GAIN]
-    s = edot + k1_bar * d_int1 + k2_bar * d_int2
-    tde = tau_prev - N * qddot_prev
-    u = qdd_d - k1_bar * d_der1 - k2_bar * d_der2 - gains[i, K1] * s - k2_hat[i] * sig(s, rho)
-    k2_hat[i] += h * mu * abs(s)
-    return tde + N * u, s, tde
+def init(p, state):
+    state[K2_HAT] = p[K2]
+    state[TDE] = 0.0
+
+
+@njit(inline="always")
+def step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h):
+    """Torque of joint ``i``; returns ``(tau_i, s_i)`` and advances K̂2 (state)."""
+    k1_bar = p[K1_BAR]
+    k2_bar = p[K2_BAR]
+    N = p[N_GAIN]
+    s = edot + k1_bar * d_int[i] + k2_bar * d_int[n + i]
+    tde = tau_prev - N * qddot_hat
+    k2_hat = state[K2_HAT]
+    u = qd_ddot - k1_bar * d_der[i] - k2_bar * d_der[n + i] - p[K1] * s - k2_hat * sig(s, p[RHO])
+    state[K2_HAT] = k2_hat + h * p[MU] * abs(s)
+    state[TDE] = tde
+    return tde + N * u, s

@@ -1,4 +1,6 @@
-"""Plant kind switch, forward dynamics and the RK4 step (SPEC §1–§2)."""
+"""Forward dynamics and the RK4 step with a plant-kind switch (SPEC §1–§2), for array-level use
+(``benchmarks/ndof.py``); the generated step loop (:mod:`aofstsm.kernels.loop_template`) calls
+its plant member directly and shares :func:`cholesky_solve`."""
 
 from __future__ import annotations
 

@@ -115,3 +115,39 @@ def differentiate(y, h, L, lambdas=LEVANT_LAMBDAS, discretization="taylor", z_in
     z0 = np.array([y[0], 0.0, 0.0]) if z_init is None else np.asarray(z_init, dtype=np.float64)
     c0, c1, c2 = red_gains(float(L), *map(float, lambdas))
     return _differentiate(y, float(h), DISCRETIZATIONS[discretization], c0, c1, c2, z0)
+
+
+# The observer contract (:mod:`aofstsm.family`): output feedback through the differentiator.
+
+#: Per joint: z0, z1, z2.
+STATE_SIZE = 3
+
+
+def pack(observer, n):
+    """Per joint (c0, c1, c2, discretization) for :func:`advance`."""
+    from aofstsm import config as cfg
+
+    Ls = cfg._per_joint("observer.L", observer.L, n)
+    rows = np.empty((n, 4))
+    for i in range(n):
+        rows[i, :3] = red_gains(float(Ls[i]), *map(float, observer.lambdas))
+        rows[i, 3] = DISCRETIZATIONS[observer.discretization]
+    return rows
+
+
+@njit(inline="always")
+def init(p, state, y_i, qdot_i):
+    """z(0) = (y_0, 0, 0)."""
+    state[0] = y_i
+    state[1] = 0.0
+    state[2] = 0.0
+
+
+@njit(inline="always")
+def estimate(p, state, y_i, qdot_i, h):
+    return state[0], state[1], state[2]
+
+
+@njit(inline="always")
+def advance(p, state, y_i, h):
+    red_step(int(p[3]), state, y_i, p[0], p[1], p[2], h)

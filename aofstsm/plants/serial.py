@@ -521,3 +521,39 @@ def potential_energy(p, q, work):
         c = o_c + 3 * i
         u -= m * (p[H_GX] * work[c] + p[H_GY] * work[c + 1] + p[H_GZ] * work[c + 2])
     return u
+
+
+#: The plant contract's step entry (:mod:`aofstsm.family`).
+terms = plant_terms
+
+
+def pack(config):
+    """The parameter row of ``config.plant`` (validated values; layout above)."""
+    import dataclasses
+
+    import numpy as np
+
+    from aofstsm import config as cfg
+
+    plant = config.plant
+    n = len(plant.links)
+    links = []
+    for i, link in enumerate(plant.links):
+        row = dataclasses.asdict(link)
+        row["Tc"] = cfg.coulomb_pair(f"plant.links[{i}].Tc", link.Tc)
+        links.append(row)
+    disturbance = np.stack(
+        [
+            cfg._per_joint(f"plant.{name}", getattr(plant, name), n)
+            for name in ("disturbance_viscous", "disturbance_amplitude", "disturbance_frequency")
+        ],
+        axis=1,
+    )
+    return pack_row(
+        plant.convention,
+        plant.gravity_vector,
+        plant.coulomb_velocity,
+        plant.disturbance_scale,
+        links,
+        disturbance,
+    )

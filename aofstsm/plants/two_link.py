@@ -91,3 +91,32 @@ def potential_energy(p, q):
     return (p[M1] + p[M2]) * p[G] * p[L1] * math.sin(q[0]) + p[M2] * p[G] * p[L2] * math.sin(
         q[0] + q[1]
     )
+
+
+# The plant contract (:mod:`aofstsm.family`).
+
+
+@njit
+def work_length(n):
+    """Scratch for :func:`bias_forces`: n floats."""
+    return n
+
+
+@njit(inline="always")
+def terms(p, q, qdot, M, bias, work):
+    """M(q) and C q̇ + G + d (the plant contract)."""
+    mass_matrix(p, q, M)
+    bias_forces(p, q, qdot, bias, work)
+
+
+def pack(config):
+    """The parameter row of ``config.plant`` (layout above)."""
+    import numpy as np
+
+    plant = config.plant
+    row = np.empty(N_PARAMS)
+    for idx, name in enumerate(PARAM_NAMES[:7]):
+        row[idx] = float(getattr(plant, name))
+    row[GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
+    row[DISTURBANCE_SCALE] = float(plant.disturbance_scale)
+    return row

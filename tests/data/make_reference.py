@@ -1,6 +1,6 @@
 """Reference trajectories and metrics of every configuration family, for the no-loss tests.
 
-Run from the repository root: ``python tests/data/make_reference.py --out tests/data/reference.npz``.
+From the repository root: ``python tests/data/make_reference.py --out tests/data/reference.npz``.
 It was run once on the engine before the step loop became a contract over members (the kernel
 rewrite), and ``tests/test_reference.py`` compares today's engine to its file to rounding. It
 refuses to overwrite an existing file unless ``--force`` is given.
@@ -54,9 +54,17 @@ def cases():
     out += [
         ("sf_noise_hold", {**short, **noise, "noise.sample_time": 2e-3}, None),
         ("caputo", {**short, "memory.definition": "caputo"}, None),
-        ("caputo_fonftsm", {**short, "memory.definition": "caputo", "controller.kind": "fonftsm"}, None),
+        (
+            "caputo_fonftsm",
+            {**short, "memory.definition": "caputo", "controller.kind": "fonftsm"},
+            None,
+        ),
         ("euler", {**short, **of, "observer.discretization": "euler"}, None),
-        ("as_printed", {**short, "plant.gravity": "as_printed", "plant.disturbance_scale": 0.5}, None),
+        (
+            "as_printed",
+            {**short, "plant.gravity": "as_printed", "plant.disturbance_scale": 0.5},
+            None,
+        ),
         (
             "min_jerk",
             {**short, "trajectory.kind": "min_jerk", "trajectory.goal": (0.5, -0.2),

@@ -1,6 +1,7 @@
-"""Desired joint trajectories with closed-form derivatives (SPEC §1, issue 6).
+"""Desired joint trajectories with closed-form derivatives (SPEC §1): one member module per
+trajectory (contract: :mod:`aofstsm.family`).
 
-Kinds (``TRAJECTORY_KINDS``):
+Built-in kinds (``TRAJECTORY_KINDS``; modules ``paper``, ``sines``, ``min_jerk``):
 
 - ``paper`` (2 joints): q_d = [0.5 sin 3t + 0.05 sin 6t,
   −0.2 cos 3t − 0.04 sin 6t − 0.2 cos 6t + 0.4].
@@ -21,87 +22,21 @@ written down):
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from aofstsm._jit import njit
+from aofstsm.trajectories import min_jerk, paper, sines
 
 TRAJECTORY_KINDS = {"paper": 0, "sines": 1, "min_jerk": 2}
 PAPER, SINES, MIN_JERK = 0, 1, 2
 #: Number of joints each kind is defined for (0 = any).
-TRAJECTORY_JOINTS = {"paper": 2, "sines": 0, "min_jerk": 0}
+TRAJECTORY_JOINTS = {"paper": paper.JOINTS, "sines": sines.JOINTS, "min_jerk": min_jerk.JOINTS}
+_DESIRED = (paper.desired, sines.desired, min_jerk.desired)
 
 
-@njit(inline="always")
-def _paper(t, qd, qd_dot, qd_ddot):
-    s3 = math.sin(3.0 * t)
-    c3 = math.cos(3.0 * t)
-    s6 = math.sin(6.0 * t)
-    c6 = math.cos(6.0 * t)
-    qd[0] = 0.5 * s3 + 0.05 * s6
-    qd_dot[0] = 1.5 * c3 + 0.3 * c6
-    qd_ddot[0] = -4.5 * s3 - 1.8 * s6
-    qd[1] = -0.2 * c3 - 0.04 * s6 - 0.2 * c6 + 0.4
-    qd_dot[1] = 0.6 * s3 - 0.24 * c6 + 1.2 * s6
-    qd_ddot[1] = 1.8 * c3 + 1.44 * s6 + 7.2 * c6
-
-
-@njit
-def _sines(t, params, qd, qd_dot, qd_ddot):
-    n_terms = (params.shape[1] - 1) // 3
-    for i in range(qd.shape[0]):
-        x = params[i, 0]
-        v = 0.0
-        a = 0.0
-        for k in range(n_terms):
-            amp = params[i, 1 + 3 * k]
-            w = params[i, 2 + 3 * k]
-            arg = w * t + params[i, 3 + 3 * k]
-            s = math.sin(arg)
-            x += amp * s
-            v += amp * w * math.cos(arg)
-            a -= amp * w * w * s
-        qd[i] = x
-        qd_dot[i] = v
-        qd_ddot[i] = a
-
-
-@njit
-def _min_jerk(t, params, qd, qd_dot, qd_ddot):
-    for i in range(qd.shape[0]):
-        q_start = params[i, 0]
-        delta = params[i, 1] - q_start
-        duration = params[i, 3]
-        tau = (t - params[i, 2]) / duration
-        if tau <= 0.0:
-            qd[i] = q_start
-            qd_dot[i] = 0.0
-            qd_ddot[i] = 0.0
-        elif tau >= 1.0:
-            qd[i] = q_start + delta
-            qd_dot[i] = 0.0
-            qd_ddot[i] = 0.0
-        else:
-            t2 = tau * tau
-            t3 = t2 * tau
-            qd[i] = q_start + delta * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2)
-            qd_dot[i] = delta * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2) / duration
-            qd_ddot[i] = delta * (60.0 * tau - 180.0 * t2 + 120.0 * t3) / (duration * duration)
-
-
-@njit(inline="always")
 def desired(kind, t, params, qd, qd_dot, qd_ddot):
-    """Write q_d(t), q̇_d(t), q̈_d(t) into the three (n,) arrays (the family's one switch).
-
-    ``params`` is this run's (n, K) parameter block (layout in the module docstring).
-    """
-    if kind == SINES:
-        _sines(t, params, qd, qd_dot, qd_ddot)
-    elif kind == MIN_JERK:
-        _min_jerk(t, params, qd, qd_dot, qd_ddot)
-    else:
-        _paper(t, qd, qd_dot, qd_ddot)
+    """Write q_d(t), q̇_d(t), q̈_d(t) of the built-in trajectory ``kind`` (an integer of
+    ``TRAJECTORY_KINDS``) into the three (n,) arrays; for the array-level helper."""
+    _DESIRED[kind](t, params, qd, qd_dot, qd_ddot)
 
 
 def parameter_rows(

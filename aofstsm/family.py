@@ -1,0 +1,340 @@
+"""The families' contracts, written down once: what a member module provides, and how it is found.
+
+A *member* is one Python module (one file) that implements one choice of a family: the
+controller ``aofstsm``, the plant ``serial``, the trajectory ``sines`` … The step loop
+(:mod:`aofstsm.kernels.loop_template`) calls each family only through the names below and
+names no member; :mod:`aofstsm.kernels.codegen` writes a copy of it per chosen member set.
+
+A member is named in a config by its built-in name (``controller.kind: fonftsm``) or, for a
+user's own module, as its dotted module path (``controller.kind: my_lab.pid_ct``) or
+``"package:module"`` (``my_lab:pid_ct``, a submodule or a module attribute of ``my_lab``). The
+member is always a module: Numba's cache needs module-level functions. :func:`register` adds a
+short name for a user module.
+
+Controller contract (``family = "controller"``), per joint i of n:
+
+- ``PARAMS``: tuple of :class:`Param` — the member's parameters (names, defaults, ranges). The
+  engine packs them into a row ``p`` (one per joint; a ``size`` > 1 parameter takes ``size``
+  columns, a scalar is repeated on every joint), validation and the docs come from them. Built-in
+  members read them from :class:`aofstsm.config.ControllerConfig`'s fields; a user member from
+  ``controller.params`` (a mapping; a missing name takes its default).
+- ``STATE``: tuple of names of the per-joint state (η, ς̂, K̂2, …). Names that are also
+  time-series signals (``eta``, ``sigma_hat_0`` … ``sigma_hat_2``, ``tde``, ``k2_hat``) are
+  recorded; other signals of that list are recorded as 0.
+- ``MEMORY``: tuple of parameter names, one per fractional-memory input: input j of joint i is
+  x = sig(e)^{p[name_j]} (SPEC §5 memory, order ``controller.beta``). ``()``: no memory.
+- ``init(p, state)``: ``@njit``; writes the initial state (``state``: (len(STATE),)) from the
+  joint's parameter row ``p``.
+- ``step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev,
+  h)``: ``@njit(inline="always")``; returns ``(tau_i, s_i)`` and advances ``state`` by one
+  sample (explicit Euler, SPEC §2). ``d_int[j n + i]`` and ``d_der[j n + i]`` are
+  D^{β−1} x and D^β x of memory input j; ``tau_prev`` is the torque of the previous sample.
+
+Trajectory contract (``family = "trajectory"``):
+
+- ``JOINTS``: number of joints it is defined for (0: any).
+- ``PARAMS`` (optional, user members): as for controllers, values from ``trajectory.params``;
+  with it the engine packs the (n, P) block. Without it, ``pack(trajectory_config, n)`` returns
+  the (n, K) float block.
+- ``desired(t, params, qd, qd_dot, qd_ddot)``: ``@njit``; writes q_d, q̇_d, q̈_d (n,) at t from
+  the run's (n, K) block.
+
+Plant contract (``family = "plant"``): ``terms(p, q, qdot, M, bias, work)`` (``@njit``, M(q) and
+C q̇ + G + d), ``work_length(n)`` (``@njit``, float scratch allocated once per run).
+
+Observer contract (``family = "observer"``): ``STATE_SIZE`` (per joint), ``pack(observer_config,
+n) -> (n, P)``, and ``@njit(inline="always")`` ``init(p, state, y_i, qdot_i)`` (first sample),
+``estimate(p, state, y_i, qdot_i, h) -> (q_hat, qdot_hat, qddot_hat)`` and ``advance(p, state,
+y_i, h)`` (after the controller, with the same measurement).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import pathlib
+import pkgutil
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+FAMILIES = ("controller", "trajectory", "plant", "observer")
+
+#: Where built-in members live: every module of the package whose name does not start with "_"
+#: is a member named after its file (so adding one is adding its file). Observers are named by
+#: feedback mode.
+PACKAGES = {
+    "controller": "aofstsm.controllers",
+    "trajectory": "aofstsm.trajectories",
+    "plant": "aofstsm.plants",
+}
+OBSERVERS = {"state": "aofstsm.observers.state", "output": "aofstsm.observers.red"}
+
+
+def _discover(package: str) -> dict[str, str]:
+    path = pathlib.Path(__file__).resolve().parent / package.split(".", 1)[1]
+    return {
+        m.name: f"{package}.{m.name}"
+        for m in sorted(pkgutil.iter_modules([str(path)]), key=lambda m: m.name)
+        if not m.name.startswith("_") and not m.ispkg
+    }
+
+
+#: Built-in members: family → name → module.
+BUILTIN = {f: _discover(pkg) for f, pkg in PACKAGES.items()}
+BUILTIN["observer"] = dict(OBSERVERS)
+
+#: What each family's member module must define (checked when it is resolved).
+REQUIRED = {
+    "controller": ("PARAMS", "STATE", "MEMORY", "init", "step"),
+    "trajectory": ("JOINTS", "desired"),
+    "plant": ("terms", "work_length"),
+    "observer": ("STATE_SIZE", "pack", "init", "estimate", "advance"),
+}
+
+_registered: dict[str, dict[str, str]] = {f: {} for f in FAMILIES}
+
+
+class MemberError(ValueError):
+    """A member name that does not resolve to a module honouring its family's contract."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a member: name, default and allowed range (bounds open unless closed).
+
+    ``per_joint``: a number for every joint or a list of n; otherwise one number for the run.
+    ``size``: numbers per joint (e.g. 3 for ς̂(0)); a list of ``size`` is shared by the joints, n
+    lists of ``size`` are per joint. ``default_from``: when the value is None, take that other
+    parameter's value (FONFTSM's γ2 = ν).
+    """
+
+    name: str
+    default: object
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = True
+    high_open: bool = True
+    per_joint: bool = True
+    size: int = 1
+    doc: str = ""
+    default_from: str | None = None
+
+    def allowed(self) -> str:
+        """The range in words (for the docs)."""
+        from aofstsm.config import _range_text
+
+        return _range_text(self.low, self.high, self.low_open, self.high_open).lstrip(", ")
+
+
+def register(family: str, name: str, module: str) -> None:
+    """Make ``name`` (e.g. ``"pid_ct"``) an alias of the member module ``module`` ("pkg.mod")."""
+    if family not in FAMILIES:
+        raise MemberError(f"family = {family!r} is not allowed: one of {list(FAMILIES)}")
+    _registered[family][name] = module
+
+
+def names(family: str) -> list[str]:
+    """Built-in and registered names of a family."""
+    return sorted({**BUILTIN[family], **_registered[family]})
+
+
+def is_builtin(family: str, kind: str) -> bool:
+    return kind in BUILTIN[family]
+
+
+def module_name(family: str, kind: str) -> str:
+    """The importable module path of the member ``kind``."""
+    if kind in BUILTIN[family]:
+        return BUILTIN[family][kind]
+    if kind in _registered[family]:
+        return _registered[family][kind]
+    if isinstance(kind, str) and ":" in kind:
+        mod, _, attr = kind.partition(":")
+        return _attribute_module(family, kind, mod, attr).__name__
+    if isinstance(kind, str) and "." in kind:
+        return _attribute_module(family, kind, kind, "").__name__
+    raise MemberError(
+        f"{family}.kind = {kind!r} is not allowed: one of {names(family)}, or "
+        "a member module's dotted path ('my_lab.pid_ct' or 'my_lab:pid_ct')"
+    )
+
+
+def _attribute_module(family, kind, mod, attr):
+    try:
+        owner = importlib.import_module(mod)
+    except ImportError as err:
+        raise MemberError(
+            f"{family}.kind = {kind!r} is not allowed: cannot import {mod!r} ({err})"
+        ) from None
+    target = getattr(owner, attr, None) if attr else owner
+    if target is None:
+        try:
+            target = importlib.import_module(f"{mod}.{attr}")
+        except ImportError:
+            raise MemberError(
+                f"{family}.kind = {kind!r} is not allowed: {mod!r} has no member {attr!r}"
+            ) from None
+    if not isinstance(target, types.ModuleType):
+        raise MemberError(
+            f"{family}.kind = {kind!r} is not allowed: {attr!r} must be a module (one member "
+            f"per file), not a {type(target).__name__}"
+        )
+    return target
+
+
+def resolve(family: str, kind: str) -> types.ModuleType:
+    """The member module of ``kind``, checked against the family's contract."""
+    module = importlib.import_module(module_name(family, kind))
+    missing = [a for a in REQUIRED[family] if not hasattr(module, a)]
+    if missing:
+        raise MemberError(
+            f"{family}.kind = {kind!r} is not allowed: its module {module.__name__} lacks "
+            f"{missing} (the {family} contract, aofstsm/family.py)"
+        )
+    if family == "controller":
+        param_names = {p.name for p in module.PARAMS}
+        for name in module.MEMORY:
+            if name not in param_names:
+                raise MemberError(
+                    f"{family}.kind = {kind!r} is not allowed: MEMORY names {name!r}, "
+                    "which is not one of its PARAMS"
+                )
+    return module
+
+
+def source_file(module: types.ModuleType) -> pathlib.Path:
+    return pathlib.Path(module.__file__).resolve()
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters: validation and packing, from the declarations
+# --------------------------------------------------------------------------------------------
+
+
+def param_values(params, source, prefix: str) -> dict:
+    """Each declared parameter's raw value: from ``source`` (a mapping, or an object whose
+    attributes are the values) or its default; ``default_from`` resolved."""
+    if source is None:
+        source = {}
+    if isinstance(source, Mapping):
+        known = {p.name for p in params}
+        for key in source:
+            if key not in known:
+                raise _config_error(
+                    f"{prefix}{key}", source[key], f"unknown parameter; known: {sorted(known)}"
+                )
+        get = source.get
+    else:
+
+        def get(name, default=None):
+            return getattr(source, name, default)
+
+    raw = {p.name: get(p.name, p.default) for p in params}
+    for p in params:
+        if raw[p.name] is None and p.default_from is not None:
+            raw[p.name] = raw[p.default_from]
+    return raw
+
+
+def member_source(member, group, builtin: bool) -> dict:
+    """The raw parameter values of ``member`` from a config group (``controller``, ...).
+
+    A built-in member reads a parameter from the group's field of that name when there is one
+    (``controller.k1_bar``), else from ``group.params``; a user member only from ``params``.
+    ``params`` may hold only declared names (and, for a built-in, none that is a field).
+    """
+    params = getattr(member, "PARAMS", ())
+    declared = {p.name for p in params}
+    fields = set(getattr(group, "__dataclass_fields__", ())) if builtin else set()
+    extra = dict(group.params)
+    for key in extra:
+        if key not in declared or key in fields:
+            allowed = sorted(declared - fields)
+            raise _config_error(
+                f"{type(group).__name__.removesuffix('Config').lower()}.params.{key}",
+                extra[key],
+                f"unknown parameter; known: {allowed}"
+                + (" (the others are the group's own fields)" if fields & declared else ""),
+            )
+    return {p.name: getattr(group, p.name) if p.name in fields else extra.get(p.name, p.default)
+            for p in params}
+
+
+def _config_error(field, value, allowed):
+    from aofstsm.config import ConfigError
+
+    return ConfigError(field, value, allowed)
+
+
+def validate_params(params, source, prefix: str, n: int) -> None:
+    """Check every declared parameter's value (type, range, per-joint length)."""
+    pack_params(params, source, prefix, n)
+
+
+def pack_params(params, source, prefix: str, n: int):
+    """The (n, P) float64 block of declared parameters (P = Σ size), validated."""
+    import numpy as np
+
+    from aofstsm import config as cfg
+
+    raw = param_values(params, source, prefix)
+    columns = []
+    for p in params:
+        name = prefix + p.name
+        v = raw[p.name]
+        rules = dict(low=p.low, high=p.high, low_open=p.low_open, high_open=p.high_open)
+        if p.size > 1:
+            rows = _sized_rows(name, v, n, p.size, rules)
+            for c in range(p.size):
+                columns.append([rows[i][c] for i in range(n)])
+        elif p.per_joint:
+            columns.append(cfg._per_joint(name, v, n, **rules))
+        else:
+            columns.append([cfg._number(name, v, **rules)] * n)
+    block = np.empty((n, len(columns)))
+    for c, col in enumerate(columns):
+        block[:, c] = col
+    return block
+
+
+def _sized_rows(name, v, n, size, rules):
+    from aofstsm import config as cfg
+
+    if isinstance(v, (list, tuple)) and len(v) == size and all(cfg._is_number(x) for x in v):
+        row = [cfg._number(f"{name}[{c}]", x, **rules) for c, x in enumerate(v)]
+        return [row] * n
+    rows = isinstance(v, (list, tuple)) and all(isinstance(r, (list, tuple)) for r in v)
+    if rows and len(v) == n:
+        out = []
+        for i, r in enumerate(v):
+            if len(r) != size:
+                raise _config_error(f"{name}[{i}]", r, f"{size} numbers")
+            out.append([cfg._number(f"{name}[{i}][{c}]", x, **rules) for c, x in enumerate(r)])
+        return out
+    raise _config_error(name, v, f"{size} numbers, or {n} rows of {size} (one row per joint)")
+
+
+def column_index(params, name: str) -> int:
+    """Column of parameter ``name`` in the packed row."""
+    col = 0
+    for p in params:
+        if p.name == name:
+            return col
+        col += p.size
+    raise KeyError(name)
+
+
+def params_doc(params) -> str:
+    """A markdown table of the declared parameters (the docs, generated)."""
+    lines = ["| parameter | default | allowed | per joint | meaning |", "|---|---|---|---|---|"]
+    for p in params:
+        default = p.default if p.default is not None else f"= {p.default_from}"
+        allowed = p.allowed() or "any number"
+        if isinstance(p.default, float) and not math.isfinite(p.default):
+            default = str(p.default)
+        lines.append(
+            f"| `{p.name}` | {default} | {allowed} | {'yes' if p.per_joint else 'no'}"
+            f"{f' ({p.size} values)' if p.size > 1 else ''} | {p.doc} |"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,178 @@
+"""One kernel module per member set, written from the template and compiled with Numba's cache.
+
+Why generated source: in Numba 0.6x a jitted function passed as an argument or closed over
+defeats ``cache=True``, and Numba's cache does not notice an edit in any file but the cached
+function's own. A module whose imports name the chosen members caches like any other, so
+:func:`kernel` writes ``aofstsm_kernel_<key>.py`` from :mod:`aofstsm.kernels.loop_template` into
+the kernel directory, where ``<key>`` hashes the template, the chosen member modules' source
+files and the package's kernel parts: an edit to any of them (a user's member file included)
+gives a new file name, hence a fresh compile; an unchanged set loads from Numba's cache in a
+new process. Only the members a call uses are compiled.
+
+The kernel directory is ``$AOFSTSM_KERNEL_DIR``, else ``$NUMBA_CACHE_DIR/aofstsm_kernels``, else
+``~/.cache/aofstsm/kernels`` (``$XDG_CACHE_HOME`` honoured).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import pathlib
+import re
+import sys
+import tempfile
+import threading
+from dataclasses import dataclass
+
+from aofstsm import family
+from aofstsm.kernels import layout as L
+
+_PACKAGE = pathlib.Path(__file__).resolve().parents[1]
+_TEMPLATE = pathlib.Path(__file__).with_name("loop_template.py")
+#: Package files the step loop compiles in (their edits change every kernel's key).
+_PARTS = ("_jit.py", "metrics.py", "noise.py", "kernels", "fractional")
+
+_lock = threading.Lock()
+_modules: dict[str, object] = {}
+
+
+@dataclass(frozen=True)
+class Members:
+    """The compile-time choices of one kernel: a member name per family and the memory kind."""
+
+    controller: str
+    observer: str
+    trajectory: str
+    plant: str
+    memory: int
+
+
+_by_members: dict[Members, object] = {}
+
+
+def kernel_dir() -> pathlib.Path:
+    if os.environ.get("AOFSTSM_KERNEL_DIR"):
+        return pathlib.Path(os.environ["AOFSTSM_KERNEL_DIR"])
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return pathlib.Path(os.environ["NUMBA_CACHE_DIR"]) / "aofstsm_kernels"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return pathlib.Path(base) / "aofstsm" / "kernels"
+
+
+def _block(text: str, name: str, lines: list[str]) -> str:
+    pattern = re.compile(rf"^( *)# <{name}>\n.*?^ *# </{name}>\n", re.M | re.S)
+    match = pattern.search(text)
+    if match is None:
+        raise RuntimeError(f"template block <{name}> not found")
+    indent = match.group(1)
+    body = "".join(f"{indent}{line}\n" for line in (lines or ["pass"]))
+    return text[: match.start()] + body + text[match.end() :]
+
+
+def source(members: Members) -> str:
+    """The kernel module's source for ``members`` (the template with the choices filled in)."""
+    mods = {f: family.module_name(f, getattr(members, f)) for f in family.FAMILIES}
+    ctrl = family.resolve("controller", members.controller)
+    obs = family.resolve("observer", members.observer)
+    family.resolve("trajectory", members.trajectory)
+    family.resolve("plant", members.plant)
+    text = _TEMPLATE.read_text()
+
+    def member_line(m):
+        return f"from {mods[m.group(3)]} import {m.group(1)} as {m.group(2)}"
+
+    text = re.sub(
+        r"^from \S+ import (\w+) as (\w+)  # member: (\w+)$", member_line, text, flags=re.M
+    )
+    text = re.sub(r"^(from \S+) import (\w+)  # member: (\w+)$",
+                  lambda m: f"from {mods[m.group(3)]} import {m.group(2)}", text, flags=re.M)
+    constants = {
+        "MEMORY_KIND": members.memory,
+        "N_MEMORY": len(ctrl.MEMORY),
+        "N_CONTROLLER_STATE": len(ctrl.STATE),
+        "N_OBSERVER_STATE": int(obs.STATE_SIZE),
+    }
+    for name, value in constants.items():
+        text, count = re.subn(
+            rf"^{name} = .*  # constant: .*$", f"{name} = {int(value)}", text, flags=re.M
+        )
+        if count != 1:
+            raise RuntimeError(f"template constant {name} not found")
+    inputs = [
+        f"x[{j} * n + i] = sig(q_hat[i] - qd[i], cp[i, {family.column_index(ctrl.PARAMS, p)}])"
+        for j, p in enumerate(ctrl.MEMORY)
+    ]
+    text = _block(text, "memory inputs", inputs)
+    record = [
+        f"row[i, {L.SIGNAL_NAMES.index(name)}] = cstate[i, {k}]"
+        for k, name in enumerate(ctrl.STATE)
+        if name in L.SIGNAL_NAMES
+    ]
+    text = _block(text, "record state", record)
+    return text
+
+
+def _files(members: Members) -> list[pathlib.Path]:
+    files = [_TEMPLATE]
+    for part in _PARTS:
+        path = _PACKAGE / part
+        if path.is_dir():
+            files += sorted(p for p in path.glob("*.py") if p.name != "codegen.py")
+        else:
+            files.append(path)
+    for f in family.FAMILIES:
+        files.append(family.source_file(family.resolve(f, getattr(members, f))))
+    return files
+
+
+def key(members: Members, text: str) -> str:
+    """Hash of the generated source and every file it compiles in."""
+    digest = hashlib.sha256(text.encode())
+    for path in _files(members):
+        digest.update(str(path.name).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:20]
+
+
+def _write(path: pathlib.Path, text: str) -> None:
+    """Write once, atomically: an existing file is left alone (Numba's cache keys on its stamp)."""
+    if path.exists() and path.read_text() == text:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".py", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def kernel(members: Members):
+    """The kernel module of ``members`` (written and imported once per process).
+
+    Its ``run_batch`` is the batch driver; calling it compiles or loads from Numba's cache.
+    NOTE: a member file edited while this process runs is seen by the next process.
+    """
+    module = _by_members.get(members)
+    if module is None:
+        module = _by_members[members] = _load(members)
+    return module
+
+
+def _load(members: Members):
+    text = source(members)
+    name = f"aofstsm_kernel_{key(members, text)}"
+    with _lock:
+        if name in _modules:
+            return _modules[name]
+        path = kernel_dir() / f"{name}.py"
+        try:
+            _write(path, text)
+        except OSError:
+            path = pathlib.Path(tempfile.gettempdir()) / "aofstsm_kernels" / f"{name}.py"
+            _write(path, text)
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        _modules[name] = module
+        return module

@@ -1,0 +1,359 @@
+"""The fused step loop and the ``prange`` batch driver (SPEC §2): the template of every kernel.
+
+:mod:`aofstsm.kernels.codegen` writes one copy of this file per chosen member set (controller,
+observer, trajectory, plant, memory kind): it replaces the lines marked ``# member: FAMILY`` by
+imports from the chosen member modules, the ``# constant:`` lines by the choice's constants and
+the ``# <block>`` … ``# </block>`` blocks by the lines the controller's declaration asks for.
+Each copy is compiled with ``cache=True`` on its own, so a call compiles only the members it uses,
+and a user's member gets its own fast, cached kernel. As it stands this file is the kernel of the
+default members (a valid module that ``ruff`` checks; the engine never imports it).
+
+Per step k (t_k = k h), from the sample taken at the start of the step:
+
+1. measure y_k = q_k + noise (noise redrawn every ``noise_hold`` steps, SPEC §3);
+2. estimate q̂, q̂̇, q̂̈ (the observer member: SF, or the differentiator, SPEC §4);
+3. q_d, q̇_d, q̈_d (the trajectory member), the memory inputs x = sig(e)^p (SPEC §5);
+4. fractional memory: D^{β−1} x_k and D^β x_k of every input (SPEC §5);
+5. controller member: torque and its state's Euler update (SPEC §6);
+6. metrics and time series from the true state;
+7. the observer advances with y_k; the plant advances by RK4 with τ held (SPEC §2);
+8. divergence check: non-finite state or |q| > bound stops the run and flags it;
+
+and every ``STOP_POLL_STEPS`` steps the run reads ``stop_flag[0]``: when set it stops, flagged
+interrupted (``kernels/layout.py``'s status codes; OK only when every step ran).
+
+No Python runs per step and nothing is allocated per step: every buffer is allocated once per
+run inside the ``prange`` body. Every part called per step is ``@njit(inline="always")`` (the
+serial plant and the sines trajectory excepted: large, and called), so Numba inlines it into
+this loop's IR: a call between separately compiled functions passes every array as a struct
+with its reference count (inlining took RK4 from 560 to 250 ns per step, benchmarks/README.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from aofstsm import metrics
+from aofstsm._jit import njit, njit_parallel
+from aofstsm.controllers.aofstsm import init as controller_init  # member: controller
+from aofstsm.controllers.aofstsm import step as controller_step  # member: controller
+from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
+from aofstsm.kernels import layout as L
+from aofstsm.kernels.dynamics import cholesky_solve
+from aofstsm.kernels.maths import sig
+from aofstsm.noise import seed_state, standard_normal
+from aofstsm.observers.state import advance as observer_advance  # member: observer
+from aofstsm.observers.state import estimate as observer_estimate  # member: observer
+from aofstsm.observers.state import init as observer_init  # member: observer
+from aofstsm.plants.two_link import terms as plant_terms  # member: plant
+from aofstsm.plants.two_link import work_length as plant_work_length  # member: plant
+from aofstsm.trajectories.paper import desired  # member: trajectory
+
+MEMORY_KIND = 0  # constant: memory kind (aofstsm.fractional.gl: FULL, WINDOW, SOE)
+N_MEMORY = 1  # constant: fractional-memory inputs per joint (the controller's MEMORY)
+N_CONTROLLER_STATE = 4  # constant: the controller's per-joint state (len(STATE))
+N_OBSERVER_STATE = 1  # constant: the observer's per-joint state (STATE_SIZE)
+WINDOW_KIND = 1  # constant: aofstsm.fractional.gl.WINDOW
+
+
+@njit(inline="always")
+def forward_dynamics(p, q, qdot, tau, qddot, M, work):
+    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (SPEC §1, eq. 7)."""
+    plant_terms(p, q, qdot, M, qddot, work)
+    for i in range(q.shape[0]):
+        qddot[i] = tau[i] - qddot[i]
+    cholesky_solve(M, qddot)
+
+
+@njit(inline="always")
+def rk4_step(p, q, qdot, tau, h, kq, kv, qs, vs, M, work):
+    """Classic RK4 over one step with τ held (zero-order hold), in place on ``q``, ``qdot``."""
+    n = q.shape[0]
+    for stage in range(4):
+        if stage == 0:
+            for i in range(n):
+                qs[i] = q[i]
+                vs[i] = qdot[i]
+        else:
+            c = 0.5 * h if stage < 3 else h
+            for i in range(n):
+                qs[i] = q[i] + c * kq[stage - 1, i]
+                vs[i] = qdot[i] + c * kv[stage - 1, i]
+        for i in range(n):
+            kq[stage, i] = vs[i]
+        forward_dynamics(p, qs, vs, tau, kv[stage], M, work)
+    for i in range(n):
+        q[i] += h / 6.0 * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+        qdot[i] += h / 6.0 * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+
+
+@njit
+def simulate_run(
+    r,
+    structure,
+    n_steps,
+    h,
+    plant_params,
+    run_params,
+    run_ints,
+    controller_params,
+    observer_params,
+    initial_state,
+    trajectory_params,
+    memory_coeffs,
+    out_metrics,
+    out_status,
+    out_t_stop,
+    out_timeseries,
+    stop_flag,
+):
+    """Simulate run ``r`` of the batch and write only its own output slots.
+
+    Shapes: ``plant_params`` (B, P), ``run_params`` (B, len(RUN_PARAM_NAMES)), ``run_ints``
+    (B, len(RUN_INT_NAMES)), ``controller_params`` (B, n, Pc) and ``observer_params``
+    (B, n, Po) (the members' packed rows), ``initial_state`` (B, n, 2), ``trajectory_params``
+    (B, n, K), ``memory_coeffs`` (B, C) (C = 2 M for "soe", 0 otherwise); outputs
+    ``out_metrics`` (B, n, N_METRICS), ``out_status`` (B,) (filled with STATUS_NOT_RUN by the
+    caller), ``out_t_stop`` (B,) (time the run ended), ``out_timeseries`` (B, n_records, n,
+    N_SIGNALS) with n_records = 0 when time series are off; ``stop_flag`` (1,) int64.
+    """
+    if stop_flag[0] != 0:
+        return
+    n = initial_state.shape[1]
+    caputo = structure[L.K_CAPUTO] == 1
+    decimation = structure[L.K_DECIMATION]
+    n_records = out_timeseries.shape[1]
+
+    p = plant_params[r]
+    traj = trajectory_params[r]
+    cp = controller_params[r]
+    op = observer_params[r]
+    beta = run_params[r, L.R_BETA]
+    noise_sigma = run_params[r, L.R_NOISE_SIGMA]
+    transient = run_params[r, L.R_TRANSIENT]
+    tol = run_params[r, L.R_CONVERGENCE_TOL]
+    bound = run_params[r, L.R_DIVERGENCE_BOUND]
+    window_length = run_ints[r, L.I_WINDOW]
+    n_exact = run_ints[r, L.I_SOE_EXACT]
+    coef = memory_coeffs[r]
+    noise_hold = run_ints[r, L.I_NOISE_HOLD]
+
+    # Per-run buffers, allocated once (never per step).
+    q = np.empty(n)
+    qdot = np.empty(n)
+    for i in range(n):
+        q[i] = initial_state[r, i, 0]
+        qdot[i] = initial_state[r, i, 1]
+    y = np.empty(n)
+    noise = np.zeros(n)
+    q_hat = np.empty(n)
+    qdot_hat = np.empty(n)
+    qddot_hat = np.zeros(n)
+    qd = np.empty(n)
+    qd_dot = np.empty(n)
+    qd_ddot = np.empty(n)
+    # Memory channels: input j of joint i is channel j n + i.
+    n_channels = N_MEMORY * n
+    x = np.empty(n_channels)
+    x_first = np.zeros(n_channels)
+    d_int = np.zeros(n_channels)
+    d_der = np.zeros(n_channels)
+    prev_int = np.zeros(n_channels)
+    tau = np.zeros(n)
+    s = np.zeros(n)
+    e_true = np.empty(n)
+    cstate = np.zeros((n, N_CONTROLLER_STATE))
+    ostate = np.zeros((n, N_OBSERVER_STATE))
+    for i in range(n):
+        controller_init(cp[i], cstate[i])
+    n_terms = coef.shape[0] // 2
+    hist_length = buffer_length(MEMORY_KIND, n_steps, window_length, n_exact, n_terms)
+    hist = np.zeros((n_channels, hist_length))
+    n_weights = weights_length(MEMORY_KIND, n_steps, window_length, n_exact)
+    w_int = gl_weights(beta - 1.0, n_weights)
+    # Only the window needs D^β's own weights; full and SOE memory use the identity.
+    w_der = gl_weights(beta, n_weights if MEMORY_KIND == WINDOW_KIND else 0)
+    scale_int = h ** (1.0 - beta)
+    scale_der = h ** (-beta)
+    kq = np.empty((4, n))
+    kv = np.empty((4, n))
+    qs = np.empty(n)
+    vs = np.empty(n)
+    M = np.empty((n, n))
+    work = np.empty(plant_work_length(n))
+    acc = np.empty((n, metrics.N_ACC))
+    metrics.reset(acc)
+    rng = seed_state(run_ints[r, L.I_SEED])
+
+    status = L.STATUS_NOT_RUN
+    n_done = 0
+    t = 0.0
+    for k in range(n_steps):
+        t = k * h
+        if k % L.STOP_POLL_STEPS == 0 and k > 0 and stop_flag[0] != 0:
+            status = L.STATUS_INTERRUPTED
+            break
+        # 1. Measurement, noise redrawn every noise_hold steps and held in between.
+        if noise_sigma > 0.0 and k % noise_hold == 0:
+            for i in range(n):
+                rng, g = standard_normal(rng)
+                noise[i] = noise_sigma * g
+        for i in range(n):
+            y[i] = q[i] + noise[i]
+        # 2. State estimate.
+        if k == 0:
+            for i in range(n):
+                observer_init(op[i], ostate[i], y[i], qdot[i])
+        for i in range(n):
+            est_q, est_v, est_a = observer_estimate(op[i], ostate[i], y[i], qdot[i], h)
+            q_hat[i] = est_q
+            qdot_hat[i] = est_v
+            qddot_hat[i] = est_a
+        # 3. Errors and the fractional memory's inputs.
+        desired(t, traj, qd, qd_dot, qd_ddot)
+        for i in range(n):
+            # <memory inputs>
+            x[i] = sig(q_hat[i] - qd[i], cp[i, 8])
+            # </memory inputs>
+        if caputo:
+            if k == 0:
+                for c in range(n_channels):
+                    x_first[c] = x[c]
+            for c in range(n_channels):
+                x[c] -= x_first[c]
+        # 4. D^{β−1} x_k and D^β x_k.
+        memory_step(
+            MEMORY_KIND,
+            k,
+            x,
+            hist,
+            w_int,
+            w_der,
+            coef,
+            scale_int,
+            scale_der,
+            h,
+            prev_int,
+            d_int,
+            d_der,
+        )
+        # 5. Controller.
+        finite = True
+        for i in range(n):
+            e = q_hat[i] - qd[i]
+            edot = qdot_hat[i] - qd_dot[i]
+            tau_i, s_i = controller_step(
+                cp[i],
+                cstate[i],
+                e,
+                edot,
+                q_hat[i],
+                qdot_hat[i],
+                qddot_hat[i],
+                qd_ddot[i],
+                d_int,
+                d_der,
+                i,
+                n,
+                tau[i],
+                h,
+            )
+            tau[i] = tau_i
+            s[i] = s_i
+            if not math.isfinite(tau_i):
+                finite = False
+        # 6. Metrics and time series, on the true state.
+        for i in range(n):
+            e_true[i] = q[i] - qd[i]
+        metrics.accumulate(acc, k, t, h, e_true, tau, transient, tol)
+        n_done = k + 1
+        if n_records > 0 and k % decimation == 0:
+            row = out_timeseries[r, k // decimation]
+            for i in range(n):
+                row[i, L.S_Q] = q[i]
+                row[i, L.S_QDOT] = qdot[i]
+                row[i, L.S_QD] = qd[i]
+                row[i, L.S_Q_HAT] = q_hat[i]
+                row[i, L.S_QDOT_HAT] = qdot_hat[i]
+                row[i, L.S_QDDOT_HAT] = qddot_hat[i]
+                row[i, L.S_E] = e_true[i]
+                row[i, L.S_S] = s[i]
+                row[i, L.S_TAU] = tau[i]
+                # <record state>
+                row[i, L.S_ETA] = cstate[i, 0]
+                row[i, L.S_SIGMA_HAT + 0] = cstate[i, 1]
+                row[i, L.S_SIGMA_HAT + 1] = cstate[i, 2]
+                row[i, L.S_SIGMA_HAT + 2] = cstate[i, 3]
+                # </record state>
+        if not finite:
+            status = L.STATUS_DIVERGED
+            break
+        # 7. Advance the observer and the plant.
+        for i in range(n):
+            observer_advance(op[i], ostate[i], y[i], h)
+        rk4_step(p, q, qdot, tau, h, kq, kv, qs, vs, M, work)
+        # 8. Divergence: a result, not a crash.
+        for i in range(n):
+            if not (math.isfinite(q[i]) and math.isfinite(qdot[i]) and abs(q[i]) <= bound):
+                status = L.STATUS_DIVERGED
+        if status != L.STATUS_NOT_RUN:
+            t = (k + 1) * h
+            break
+
+    if status == L.STATUS_NOT_RUN and n_done == n_steps:
+        status = L.STATUS_OK
+        t = n_steps * h
+    out_status[r] = status
+    out_t_stop[r] = t
+    metrics.finalize(acc, n_done, h, (n_done - 1) * h, out_metrics[r])
+    if status != L.STATUS_OK:
+        for row_index in range((n_done + decimation - 1) // decimation, n_records):
+            out_timeseries[r, row_index, :, :] = np.nan
+
+
+@njit_parallel
+def run_batch(
+    structure,
+    n_steps,
+    h,
+    plant_params,
+    run_params,
+    run_ints,
+    controller_params,
+    observer_params,
+    initial_state,
+    trajectory_params,
+    memory_coeffs,
+    out_metrics,
+    out_status,
+    out_t_stop,
+    out_timeseries,
+    stop_flag,
+):
+    """Simulate every run of a batch in parallel; see :func:`simulate_run` for the arrays."""
+    for r in numba.prange(plant_params.shape[0]):
+        # The parfor's gufunc types its index as uint64, the loop before it as int64: without
+        # the cast simulate_run (the whole step loop) compiles twice (83 s against 40 s cold,
+        # kernel rewrite measurement on a loaded 2-core machine).
+        simulate_run(
+            np.int64(r),
+            structure,
+            n_steps,
+            h,
+            plant_params,
+            run_params,
+            run_ints,
+            controller_params,
+            observer_params,
+            initial_state,
+            trajectory_params,
+            memory_coeffs,
+            out_metrics,
+            out_status,
+            out_t_stop,
+            out_timeseries,
+            stop_flag,
+        )

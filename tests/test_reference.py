@@ -1,0 +1,54 @@
+"""No loss: every configuration family gives today what it gave before the step loop became a
+contract over members (``tests/data/reference.npz``, written by ``tests/data/make_reference.py``
+from the earlier kernel)."""
+
+import json
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+import aofstsm
+from aofstsm.kernels.layout import SIGNAL_NAMES
+
+DATA = pathlib.Path(__file__).parent / "data"
+sys.path.insert(0, str(DATA))
+import make_reference  # noqa: E402
+
+REF = np.load(DATA / "reference.npz")
+CASES = {name: (changes, plant) for name, changes, plant in make_reference.cases()}
+#: The earlier kernel recorded every controller state for every controller: k2_hat = k2 (a
+#: constant) for the super-twisting controllers, which have no K̂2, and ς̂ = ς̂(0) for FONFTSM,
+#: which has none; a member records only its own state, so those columns are 0 now.
+NOT_OWNED = {
+    "aofstsm": ["k2_hat"],
+    "ofstsm": ["k2_hat"],
+    "fonftsm": ["sigma_hat_0", "sigma_hat_1", "sigma_hat_2"],
+}
+
+
+@pytest.fixture(scope="module")
+def results():
+    names = json.loads(str(REF["names"]))
+    configs = [make_reference.build(n, *CASES[n]) for n in names]
+    return dict(zip(names, aofstsm.simulate_batch(configs), strict=True))
+
+
+def test_reference_covers_every_family():
+    names = json.loads(str(REF["names"]))
+    assert len(names) == len(CASES) >= 39
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_unchanged_to_rounding(results, name):
+    r = results[name]
+    assert r.status == str(REF[f"{name}/status"])
+    assert r.t_stop == pytest.approx(float(REF[f"{name}/t_stop"]), abs=1e-12)
+    np.testing.assert_allclose(r.metrics, REF[f"{name}/metrics"], rtol=1e-12, atol=1e-14)
+    ref = REF[f"{name}/timeseries"]
+    skip = [SIGNAL_NAMES.index(s) for s in NOT_OWNED[r.config.controller.kind]]
+    keep = [i for i in range(len(SIGNAL_NAMES)) if i not in skip]
+    np.testing.assert_allclose(
+        r.timeseries[..., keep], ref[..., keep], rtol=1e-12, atol=1e-14, equal_nan=True
+    )
