@@ -204,8 +204,11 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
 
 
 def kernel_for(args: KernelArgs):
-    """The batch driver of ``args``'s member set (generated and compiled or loaded once)."""
-    return codegen.kernel(args.members).run_batch
+    """The driver of ``args``'s member set (generated and compiled or loaded once): the
+    ``prange`` batch driver, or for a single run the serial one (the same step loop, without
+    the parallel machinery's compile time)."""
+    module = codegen.kernel(args.members)
+    return module.run_serial if args.initial_state.shape[0] == 1 else module.run_batch
 
 
 def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None):
@@ -239,7 +242,7 @@ def _kernel_cache_counts(args: KernelArgs) -> tuple[int, int]:
     """Numba's (cache hits, cache misses) so far for ``args``'s kernel (both dispatchers)."""
     module = codegen.kernel(args.members)
     hits = misses = 0
-    for dispatcher in (module.run_batch, module.simulate_run):
+    for dispatcher in (module.run_batch, module.run_serial, module.simulate_run):
         hits += sum(dispatcher.stats.cache_hits.values())
         misses += sum(dispatcher.stats.cache_misses.values())
     return hits, misses

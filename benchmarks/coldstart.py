@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(os.environ.get("AOFSTSM_ROOT", Path(__file__).resolve().parents[1]))
 
 #: name → dotted-path changes of RunConfig (plant presets by file name under conf/plant).
 VARIANTS = {
@@ -67,11 +67,16 @@ print(json.dumps(dict(import_s=t_import, first_result_s=first, steps_per_s=args.
 """
 
 
+#: ``--cache DIR``: use (and keep) this cache instead of a fresh one (steps/s without compiling).
+CACHE: str | None = None
+
+
 def _env(tmp: str) -> dict:
+    root = CACHE or tmp
     return dict(
         os.environ,
-        NUMBA_CACHE_DIR=os.path.join(tmp, "numba"),
-        AOFSTSM_KERNEL_DIR=os.path.join(tmp, "kernels"),
+        NUMBA_CACHE_DIR=os.path.join(root, "numba"),
+        AOFSTSM_KERNEL_DIR=os.path.join(root, "kernels"),
         MPLBACKEND="Agg",
     )
 
@@ -104,7 +109,10 @@ def main(argv=None) -> None:
     parser.add_argument("--no-cli", action="store_true", help="skip aofstsm T=1")
     parser.add_argument("--paper", action="store_true", help="also time aofstsm experiment=paper")
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--cache", help="a cache folder to reuse (default: a fresh one each)")
     a = parser.parse_args(argv)
+    global CACHE
+    CACHE = a.cache
     rows = []
     for name in a.variants:
         row = dict(variant=name, **run_variant(dict(VARIANTS[name]), a.T, a.repeats))

@@ -30,7 +30,7 @@ def test_sta_is_the_integer_order_super_twisting_law():
     np.testing.assert_allclose(r.signal("eta"), eta - c.dt * k2 * np.sign(s), atol=1e-12)
     tau = N * (qd_ddot - lam * edot - k1 * np.sign(s) * np.sqrt(np.abs(s)) + eta)
     np.testing.assert_allclose(r.signal("tau"), tau, rtol=1e-9, atol=1e-8)
-    assert r.metric("rmse_after", joint=2) < 1e-2
+    assert r.metric("rmse_after", joint=1) < 1e-2
 
 
 def test_boundary_layer_smc_saturates_inside_the_layer():

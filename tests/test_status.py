@@ -9,6 +9,7 @@ import numpy as np
 from aofstsm import OutputConfig, RunConfig
 from aofstsm.engine import call_kernel, ensure_compiled, kernel_args
 from aofstsm.kernels import layout as L
+from aofstsm.metrics import IAE, PEAK_TAU, RMSE
 
 NO_SERIES = OutputConfig(timeseries=False)
 
@@ -49,4 +50,5 @@ def test_stop_flag_interrupts_a_run_from_another_thread(compiled):
     assert status[0] == L.STATUS_INTERRUPTED
     steps = round(t_stop[0] / config.dt)
     assert 0 < steps < config.n_steps and steps % L.STOP_POLL_STEPS == 0
-    assert np.isfinite(metrics[0]).all()  # metrics of the steps it ran
+    # Metrics of the steps it ran (convergence_time is NaN: not converged when stopped).
+    assert np.isfinite(metrics[0][:, [RMSE, IAE, PEAK_TAU]]).all()

@@ -188,13 +188,9 @@ def test_sweep_grammar_glob_range_and_yaml_params(tmp_path):
         "output=summary",
     )
     df = load(tmp_path / "g")
+    kinds = ("aofstsm", "boundary_layer", "fonftsm", "ofstsm", "sta")  # conf/controller/*.yaml
     assert sorted(zip(df["controller.kind"], df["controller.beta"], strict=True)) == [
-        ("aofstsm", 0.2),
-        ("aofstsm", 0.45),
-        ("fonftsm", 0.2),
-        ("fonftsm", 0.45),
-        ("ofstsm", 0.2),
-        ("ofstsm", 0.45),
+        (kind, beta) for kind in kinds for beta in (0.2, 0.45)
     ]
     # Overrides off the fast path: force-add (``++``) and an interpolation of Hydra's runtime.
     multirun(

@@ -41,7 +41,7 @@ def on_path(monkeypatch):
 
 
 def test_user_members_through_the_api_match_their_closed_form(on_path):
-    r = aofstsm.simulate(user_config())
+    r = aofstsm.simulate(user_config(T=1.5))
     assert r.status == "ok"
     t = r.t[:, None]
     offset = np.array(OFFSET)

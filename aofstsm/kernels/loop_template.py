@@ -357,3 +357,46 @@ def run_batch(
             out_timeseries,
             stop_flag,
         )
+
+
+@njit
+def run_serial(
+    structure,
+    n_steps,
+    h,
+    plant_params,
+    run_params,
+    run_ints,
+    controller_params,
+    observer_params,
+    initial_state,
+    trajectory_params,
+    memory_coeffs,
+    out_metrics,
+    out_status,
+    out_t_stop,
+    out_timeseries,
+    stop_flag,
+):
+    """:func:`run_batch` on the calling thread, without the parallel machinery: what a one-run
+    call uses, so that its first result does not wait for the parfor's compilation."""
+    for r in range(plant_params.shape[0]):
+        simulate_run(
+            r,
+            structure,
+            n_steps,
+            h,
+            plant_params,
+            run_params,
+            run_ints,
+            controller_params,
+            observer_params,
+            initial_state,
+            trajectory_params,
+            memory_coeffs,
+            out_metrics,
+            out_status,
+            out_t_stop,
+            out_timeseries,
+            stop_flag,
+        )

@@ -18,6 +18,8 @@ _PRETTY_VALUES = {
     ("controller", "aofstsm"): "AOFSTSM",
     ("controller", "ofstsm"): "OFSTSM",
     ("controller", "fonftsm"): "FONFTSM",
+    ("controller", "sta"): "STA",
+    ("controller", "boundary_layer"): "boundary-layer SMC",
     ("observer", "state"): "SF",
     ("observer", "output"): "OF",
     ("noise", "none"): "no noise",
