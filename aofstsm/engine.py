@@ -72,14 +72,30 @@ def controller_rows(c: cfg.RunConfig) -> np.ndarray:
 
 
 def members(c: cfg.RunConfig) -> codegen.Members:
-    """The compile-time choices of ``c``'s kernel."""
+    """The compile-time choices of ``c``'s own kernel."""
     return codegen.Members(
-        controller=c.controller.kind,
-        observer=c.observer.feedback,
+        controller=(c.controller.kind,),
+        observer=(c.observer.feedback,),
         trajectory=c.trajectory.kind,
         plant=c.plant.kind,
         memory=MEMORY_KINDS[c.memory.kind],
     )
+
+
+def union_members(configs: Iterable[cfg.RunConfig]) -> dict[tuple, codegen.Members]:
+    """Per (trajectory, plant, memory kind), one kernel holding every controller and observer
+    the configs use: a study or sweep compiles one kernel per such triple, not one per
+    controller × observer (each compile costs about as much as the whole step loop)."""
+    found: dict[tuple, tuple[set, set]] = {}
+    for c in configs:
+        m = members(c)
+        ctrl, obs = found.setdefault((m.trajectory, m.plant, m.memory), (set(), set()))
+        ctrl.add(c.controller.kind)
+        obs.add(c.observer.feedback)
+    return {
+        key: codegen.Members(tuple(sorted(ctrl)), tuple(sorted(obs)), *key)
+        for key, (ctrl, obs) in found.items()
+    }
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:
@@ -101,10 +117,12 @@ def structure_key(c: cfg.RunConfig) -> tuple:
     )
 
 
-def _structure_array(c: cfg.RunConfig) -> np.ndarray:
+def _structure_array(c: cfg.RunConfig, kernel: codegen.Members) -> np.ndarray:
     s = np.zeros(len(L.STRUCTURE_NAMES), dtype=np.int64)
     s[L.K_CAPUTO] = 1 if c.memory.definition == "caputo" else 0
     s[L.K_DECIMATION] = int(c.output.decimation)
+    s[L.K_CONTROLLER] = kernel.controller.index(c.controller.kind)
+    s[L.K_OBSERVER] = kernel.observer.index(c.observer.feedback)
     return s
 
 
@@ -145,9 +163,13 @@ class KernelArgs:
         )
 
 
-def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
-    """Pack validated configs of one structure into kernel arrays."""
+def kernel_args(
+    configs: Sequence[cfg.RunConfig], kernel: codegen.Members | None = None
+) -> KernelArgs:
+    """Pack validated configs of one structure into kernel arrays, for the kernel of ``kernel``
+    (default: the first config's own members)."""
     first = configs[0]
+    kernel = members(first) if kernel is None else kernel
     n = first.n_joints
     B = len(configs)
     plant_params = np.empty((B, plant_row(first.plant).size))
@@ -187,7 +209,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         initial_state[r, :, 0] = cfg._per_joint("plant.q0", c.plant.q0, n)
         initial_state[r, :, 1] = cfg._per_joint("plant.qdot0", c.plant.qdot0, n)
     return KernelArgs(
-        _structure_array(first),
+        _structure_array(first, kernel),
         first.n_steps,
         float(first.dt),
         plant_params,
@@ -199,7 +221,7 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
         memory_coeffs,
         _n_records(first),
         trajectory_params,
-        members(first),
+        kernel,
     )
 
 
@@ -248,18 +270,20 @@ def _kernel_cache_counts(args: KernelArgs) -> tuple[int, int]:
     return hits, misses
 
 
-def ensure_compiled(config: cfg.RunConfig | None = None) -> CompileInfo:
-    """Compile (or load from Numba's cache) the kernel of ``config``'s members, timed once per
-    process. Without a config: the first kernel this process made ready, else the paper run's."""
+def ensure_compiled(
+    config: cfg.RunConfig | None = None, kernel: codegen.Members | None = None, batch=False
+) -> CompileInfo:
+    """Compile (or load from Numba's cache) the kernel of ``config``'s members (or ``kernel``,
+    a union holding them), timed once per process; ``batch``: its parallel driver too.
+    Without a config: the first kernel this process made ready, else the paper run's."""
     if config is None:
         if _compile_info:
             return next(iter(_compile_info.values()))
         config = cfg.RunConfig()
-    key = members(config)
+    key = (members(config) if kernel is None else kernel, batch)
     if key not in _compile_info:
-        args = kernel_args(
-            [config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))]
-        )
+        tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
+        args = kernel_args([tiny] * (2 if batch else 1), key[0])
         hits_before, _ = _kernel_cache_counts(args)
         start = time.perf_counter()
         call_kernel(args)
@@ -325,10 +349,13 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
     groups: dict[tuple, list[int]] = {}
     for index, c in enumerate(configs):
         groups.setdefault(structure_key(c), []).append(index)
+    kernels = union_members(configs)
     try:
         for indices in groups.values():
             first = configs[indices[0]]
-            ensure_compiled(first)
+            m = members(first)
+            kernel = kernels[(m.trajectory, m.plant, m.memory)]
+            ensure_compiled(first, kernel)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
                 if threads is None:
@@ -337,7 +364,7 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
                     # so it does not wake the thread pool.
                     numba.set_num_threads(1 if len(chunk) == 1 else previous_threads)
                 start = time.perf_counter()
-                args = kernel_args([configs[i] for i in chunk])
+                args = kernel_args([configs[i] for i in chunk], kernel)
                 metrics, status, t_stop, series = call_kernel(args)
                 wall = (time.perf_counter() - start) / len(chunk)
                 t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h

@@ -39,13 +39,22 @@ _modules: dict[str, object] = {}
 
 @dataclass(frozen=True)
 class Members:
-    """The compile-time choices of one kernel: a member name per family and the memory kind."""
+    """The compile-time choices of one kernel: the controllers and observers it holds (a run picks
+    one by its index, ``structure[K_CONTROLLER]``), its trajectory, plant and memory kind."""
 
-    controller: str
-    observer: str
+    controller: tuple[str, ...]
+    observer: tuple[str, ...]
     trajectory: str
     plant: str
     memory: int
+
+    def covers(self, other: Members) -> bool:
+        return (
+            set(other.controller) <= set(self.controller)
+            and set(other.observer) <= set(self.observer)
+            and (self.trajectory, self.plant, self.memory)
+            == (other.trajectory, other.plant, other.memory)
+        )
 
 
 _by_members: dict[Members, object] = {}
@@ -70,11 +79,73 @@ def _block(text: str, name: str, lines: list[str]) -> str:
     return text[: match.start()] + body + text[match.end() :]
 
 
+_CONTROLLER_ARGS = (
+    "p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h"
+)
+
+
+def _chain(names, call, ret):
+    """``if kind == 0: …`` over the members; the last one is the ``else`` (no fall-through)."""
+    return _chain_values(
+        [call.format(j=j) for j in range(len(names))], "return " if ret else ""
+    )
+
+
+def _dispatch(ctrls, obs, ctrl_mods, obs_mods) -> list[str]:
+    lines = []
+    for j, m in enumerate(ctrl_mods):
+        lines.append(f"from {m} import init as controller_init_{j}  # noqa: E402")
+        lines.append(f"from {m} import step as controller_step_{j}  # noqa: E402")
+    for j, m in enumerate(obs_mods):
+        for fn in ("advance", "estimate", "init"):
+            lines.append(f"from {m} import {fn} as observer_{fn}_{j}  # noqa: E402")
+
+    def fn(head, body):
+        lines.extend(["", "", '@njit(inline="always")', head, *body])
+
+    sizes = [f"({len(c.MEMORY)}, {len(c.STATE)})" for c in ctrls]
+    fn("def controller_sizes(kind):", _chain_values(sizes))
+    fn("def controller_init(kind, p, state):",
+       _chain(ctrls, "controller_init_{j}(p, state)", False))
+    fn(f"def controller_step(kind, {_CONTROLLER_ARGS}):",
+       _chain(ctrls, f"controller_step_{{j}}({_CONTROLLER_ARGS})", True))
+    fn("def observer_size(kind):", _chain_values([str(int(o.STATE_SIZE)) for o in obs]))
+    fn("def observer_init(kind, p, state, y_i, qdot_i):",
+       _chain(obs, "observer_init_{j}(p, state, y_i, qdot_i)", False))
+    fn("def observer_estimate(kind, p, state, y_i, qdot_i, h):",
+       _chain(obs, "observer_estimate_{j}(p, state, y_i, qdot_i, h)", True))
+    fn("def observer_advance(kind, p, state, y_i, h):",
+       _chain(obs, "observer_advance_{j}(p, state, y_i, h)", False))
+    return [*lines, "", ""]
+
+
+def _chain_values(values, prefix="return "):
+    lines = []
+    for j, v in enumerate(values):
+        if len(values) == 1:
+            lines.append(f"    {prefix}{v}")
+        elif j < len(values) - 1:
+            lines += [f"    {'if' if j == 0 else 'elif'} kind == {j}:", f"        {prefix}{v}"]
+        else:
+            lines += ["    else:", f"        {prefix}{v}"]
+    return lines
+
+
+def _raw_block(text: str, name: str, lines: list[str]) -> str:
+    pattern = re.compile(rf"^# <{name}>\n.*?^# </{name}>\n", re.M | re.S)
+    match = pattern.search(text)
+    if match is None:
+        raise RuntimeError(f"template block <{name}> not found")
+    return text[: match.start()] + "".join(f"{line}\n" for line in lines) + text[match.end() :]
+
+
 def source(members: Members) -> str:
     """The kernel module's source for ``members`` (the template with the choices filled in)."""
-    mods = {f: family.module_name(f, getattr(members, f)) for f in family.FAMILIES}
-    ctrl = family.resolve("controller", members.controller)
-    obs = family.resolve("observer", members.observer)
+    mods = {f: family.module_name(f, getattr(members, f)) for f in ("trajectory", "plant")}
+    ctrl_mods = [family.module_name("controller", c) for c in members.controller]
+    obs_mods = [family.module_name("observer", o) for o in members.observer]
+    ctrls = [family.resolve("controller", c) for c in members.controller]
+    obs = [family.resolve("observer", o) for o in members.observer]
     family.resolve("trajectory", members.trajectory)
     family.resolve("plant", members.plant)
     text = _TEMPLATE.read_text()
@@ -85,30 +156,36 @@ def source(members: Members) -> str:
     text = re.sub(
         r"^from \S+ import (\w+) as (\w+)  # member: (\w+)$", member_line, text, flags=re.M
     )
-    text = re.sub(r"^(from \S+) import (\w+)  # member: (\w+)$",
-                  lambda m: f"from {mods[m.group(3)]} import {m.group(2)}", text, flags=re.M)
-    constants = {
-        "MEMORY_KIND": members.memory,
-        "N_MEMORY": len(ctrl.MEMORY),
-        "N_CONTROLLER_STATE": len(ctrl.STATE),
-        "N_OBSERVER_STATE": int(obs.STATE_SIZE),
-    }
-    for name, value in constants.items():
-        text, count = re.subn(
-            rf"^{name} = .*  # constant: .*$", f"{name} = {int(value)}", text, flags=re.M
-        )
-        if count != 1:
-            raise RuntimeError(f"template constant {name} not found")
-    inputs = [
-        f"x[{j} * n + i] = sig(q_hat[i] - qd[i], cp[i, {family.column_index(ctrl.PARAMS, p)}])"
-        for j, p in enumerate(ctrl.MEMORY)
-    ]
+    text = re.sub(
+        r"^(from \S+) import (\w+)  # member: (\w+)$",
+        lambda m: f"from {mods[m.group(3)]} import {m.group(2)}",
+        text,
+        flags=re.M,
+    )
+    text, count = re.subn(
+        r"^MEMORY_KIND = .*  # constant: .*$", f"MEMORY_KIND = {int(members.memory)}", text,
+        flags=re.M,
+    )
+    if count != 1:
+        raise RuntimeError("template constant MEMORY_KIND not found")
+    text = _raw_block(text, "dispatch", _dispatch(ctrls, obs, ctrl_mods, obs_mods))
+    inputs, record = [], []
+    for j, ctrl in enumerate(ctrls):
+        ins = [
+            f"    x[{m} * n + i] = sig(q_hat[i] - qd[i], cp[i, "
+            f"{family.column_index(ctrl.PARAMS, p)}])"
+            for m, p in enumerate(ctrl.MEMORY)
+        ]
+        rec = [
+            f"    row[i, {L.SIGNAL_NAMES.index(name)}] = cstate[i, {k}]"
+            for k, name in enumerate(ctrl.STATE)
+            if name in L.SIGNAL_NAMES
+        ]
+        if ins:
+            inputs += [f"if ckind == {j}:", *ins]
+        if rec:
+            record += [f"if ckind == {j}:", *rec]
     text = _block(text, "memory inputs", inputs)
-    record = [
-        f"row[i, {L.SIGNAL_NAMES.index(name)}] = cstate[i, {k}]"
-        for k, name in enumerate(ctrl.STATE)
-        if name in L.SIGNAL_NAMES
-    ]
     text = _block(text, "record state", record)
     return text
 
@@ -122,7 +199,9 @@ def _files(members: Members) -> list[pathlib.Path]:
         else:
             files.append(path)
     for f in family.FAMILIES:
-        files.append(family.source_file(family.resolve(f, getattr(members, f))))
+        names = getattr(members, f)
+        for name in (names,) if isinstance(names, str) else names:
+            files.append(family.source_file(family.resolve(f, name)))
     return files
 
 

@@ -67,6 +67,7 @@ STATUS_NAMES = {
 STOP_POLL_STEPS = 1024
 
 #: Structure, ``structure[:]``: the run-time switches every run of one kernel call shares (the
-#: members and the memory kind are compile-time choices of the generated kernel).
-STRUCTURE_NAMES = ("caputo", "decimation")
-K_CAPUTO, K_DECIMATION = range(len(STRUCTURE_NAMES))
+#: plant, trajectory and memory kind are compile-time choices of the generated kernel; the
+#: controller and observer are the index of the run's member among the kernel's).
+STRUCTURE_NAMES = ("caputo", "decimation", "controller", "observer")
+K_CAPUTO, K_DECIMATION, K_CONTROLLER, K_OBSERVER = range(len(STRUCTURE_NAMES))

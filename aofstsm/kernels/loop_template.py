@@ -3,7 +3,8 @@
 :mod:`aofstsm.kernels.codegen` writes one copy of this file per chosen member set (controller,
 observer, trajectory, plant, memory kind): it replaces the lines marked ``# member: FAMILY`` by
 imports from the chosen member modules, the ``# constant:`` lines by the choice's constants and
-the ``# <block>`` … ``# </block>`` blocks by the lines the controller's declaration asks for.
+the ``# <block>`` … ``# </block>`` blocks by the lines the members' declarations ask for (the
+``dispatch`` block: one branch per controller and observer of the kernel).
 Each copy is compiled with ``cache=True`` on its own, so a call compiles only the members it uses,
 and a user's member gets its own fast, cached kernel. As it stands this file is the kernel of the
 default members (a valid module that ``ruff`` checks; the engine never imports it).
@@ -38,25 +39,70 @@ import numpy as np
 
 from aofstsm import metrics
 from aofstsm._jit import njit, njit_parallel
-from aofstsm.controllers.aofstsm import init as controller_init  # member: controller
-from aofstsm.controllers.aofstsm import step as controller_step  # member: controller
 from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import cholesky_solve
 from aofstsm.kernels.maths import sig
 from aofstsm.noise import seed_state, standard_normal
-from aofstsm.observers.state import advance as observer_advance  # member: observer
-from aofstsm.observers.state import estimate as observer_estimate  # member: observer
-from aofstsm.observers.state import init as observer_init  # member: observer
 from aofstsm.plants.two_link import terms as plant_terms  # member: plant
 from aofstsm.plants.two_link import work_length as plant_work_length  # member: plant
 from aofstsm.trajectories.paper import desired  # member: trajectory
 
 MEMORY_KIND = 0  # constant: memory kind (aofstsm.fractional.gl: FULL, WINDOW, SOE)
-N_MEMORY = 1  # constant: fractional-memory inputs per joint (the controller's MEMORY)
-N_CONTROLLER_STATE = 4  # constant: the controller's per-joint state (len(STATE))
-N_OBSERVER_STATE = 1  # constant: the observer's per-joint state (STATE_SIZE)
 WINDOW_KIND = 1  # constant: aofstsm.fractional.gl.WINDOW
+
+# The controllers and observers of this kernel, selected at run time by structure[K_CONTROLLER]
+# and structure[K_OBSERVER] (one member each here; a batch of several compiles their union into
+# one kernel, so that a study pays one compilation). Sizes per kind: memory inputs (MEMORY) and
+# state (STATE) of the controller, state (STATE_SIZE) of the observer.
+# <dispatch>
+from aofstsm.controllers.aofstsm import init as controller_init_0  # noqa: E402
+from aofstsm.controllers.aofstsm import step as controller_step_0  # noqa: E402
+from aofstsm.observers.state import advance as observer_advance_0  # noqa: E402
+from aofstsm.observers.state import estimate as observer_estimate_0  # noqa: E402
+from aofstsm.observers.state import init as observer_init_0  # noqa: E402
+
+
+@njit(inline="always")
+def controller_sizes(kind):
+    return 1, 4
+
+
+@njit(inline="always")
+def controller_init(kind, p, state):
+    controller_init_0(p, state)
+
+
+@njit(inline="always")
+def controller_step(
+    kind, p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h
+):
+    return controller_step_0(
+        p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h
+    )
+
+
+@njit(inline="always")
+def observer_size(kind):
+    return 1
+
+
+@njit(inline="always")
+def observer_init(kind, p, state, y_i, qdot_i):
+    observer_init_0(p, state, y_i, qdot_i)
+
+
+@njit(inline="always")
+def observer_estimate(kind, p, state, y_i, qdot_i, h):
+    return observer_estimate_0(p, state, y_i, qdot_i, h)
+
+
+@njit(inline="always")
+def observer_advance(kind, p, state, y_i, h):
+    observer_advance_0(p, state, y_i, h)
+
+
+# </dispatch>
 
 
 @njit(inline="always")
@@ -124,6 +170,8 @@ def simulate_run(
         return
     n = initial_state.shape[1]
     caputo = structure[L.K_CAPUTO] == 1
+    ckind = structure[L.K_CONTROLLER]
+    okind = structure[L.K_OBSERVER]
     decimation = structure[L.K_DECIMATION]
     n_records = out_timeseries.shape[1]
 
@@ -156,8 +204,9 @@ def simulate_run(
     qd_dot = np.empty(n)
     qd_ddot = np.empty(n)
     # Memory channels: input j of joint i is channel j n + i.
-    n_channels = N_MEMORY * n
-    x = np.empty(n_channels)
+    n_memory, n_controller_state = controller_sizes(ckind)
+    n_channels = n_memory * n
+    x = np.zeros(n_channels)
     x_first = np.zeros(n_channels)
     d_int = np.zeros(n_channels)
     d_der = np.zeros(n_channels)
@@ -165,10 +214,10 @@ def simulate_run(
     tau = np.zeros(n)
     s = np.zeros(n)
     e_true = np.empty(n)
-    cstate = np.zeros((n, N_CONTROLLER_STATE))
-    ostate = np.zeros((n, N_OBSERVER_STATE))
+    cstate = np.zeros((n, n_controller_state))
+    ostate = np.zeros((n, observer_size(okind)))
     for i in range(n):
-        controller_init(cp[i], cstate[i])
+        controller_init(ckind, cp[i], cstate[i])
     n_terms = coef.shape[0] // 2
     hist_length = buffer_length(MEMORY_KIND, n_steps, window_length, n_exact, n_terms)
     hist = np.zeros((n_channels, hist_length))
@@ -206,9 +255,9 @@ def simulate_run(
         # 2. State estimate.
         if k == 0:
             for i in range(n):
-                observer_init(op[i], ostate[i], y[i], qdot[i])
+                observer_init(okind, op[i], ostate[i], y[i], qdot[i])
         for i in range(n):
-            est_q, est_v, est_a = observer_estimate(op[i], ostate[i], y[i], qdot[i], h)
+            est_q, est_v, est_a = observer_estimate(okind, op[i], ostate[i], y[i], qdot[i], h)
             q_hat[i] = est_q
             qdot_hat[i] = est_v
             qddot_hat[i] = est_a
@@ -216,7 +265,8 @@ def simulate_run(
         desired(t, traj, qd, qd_dot, qd_ddot)
         for i in range(n):
             # <memory inputs>
-            x[i] = sig(q_hat[i] - qd[i], cp[i, 8])
+            if ckind == 0:
+                x[0 * n + i] = sig(q_hat[i] - qd[i], cp[i, 8])
             # </memory inputs>
         if caputo:
             if k == 0:
@@ -246,6 +296,7 @@ def simulate_run(
             e = q_hat[i] - qd[i]
             edot = qdot_hat[i] - qd_dot[i]
             tau_i, s_i = controller_step(
+                ckind,
                 cp[i],
                 cstate[i],
                 e,
@@ -283,17 +334,18 @@ def simulate_run(
                 row[i, L.S_S] = s[i]
                 row[i, L.S_TAU] = tau[i]
                 # <record state>
-                row[i, L.S_ETA] = cstate[i, 0]
-                row[i, L.S_SIGMA_HAT + 0] = cstate[i, 1]
-                row[i, L.S_SIGMA_HAT + 1] = cstate[i, 2]
-                row[i, L.S_SIGMA_HAT + 2] = cstate[i, 3]
+                if ckind == 0:
+                    row[i, L.S_ETA] = cstate[i, 0]
+                    row[i, L.S_SIGMA_HAT + 0] = cstate[i, 1]
+                    row[i, L.S_SIGMA_HAT + 1] = cstate[i, 2]
+                    row[i, L.S_SIGMA_HAT + 2] = cstate[i, 3]
                 # </record state>
         if not finite:
             status = L.STATUS_DIVERGED
             break
         # 7. Advance the observer and the plant.
         for i in range(n):
-            observer_advance(op[i], ostate[i], y[i], h)
+            observer_advance(okind, op[i], ostate[i], y[i], h)
         rk4_step(p, q, qdot, tau, h, kq, kv, qs, vs, M, work)
         # 8. Divergence: a result, not a crash.
         for i in range(n):
