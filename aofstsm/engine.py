@@ -98,6 +98,13 @@ def union_members(configs: Iterable[cfg.RunConfig]) -> dict[tuple, codegen.Membe
     }
 
 
+def plan_kernels(configs: Iterable[cfg.RunConfig]) -> None:
+    """Announce the runs a process will simulate (in several calls, e.g. a study's parts): each
+    later call uses the one kernel per (trajectory, plant, memory kind) covering them all."""
+    for kernel in union_members(configs).values():
+        codegen.plan(kernel)
+
+
 def structure_key(c: cfg.RunConfig) -> tuple:
     """What runs must share to go into one kernel call."""
     return (
@@ -354,7 +361,7 @@ def simulate_batch(configs: Sequence[cfg.RunConfig], threads: int | None = None)
         for indices in groups.values():
             first = configs[indices[0]]
             m = members(first)
-            kernel = kernels[(m.trajectory, m.plant, m.memory)]
+            kernel = codegen.loaded_cover(kernels[(m.trajectory, m.plant, m.memory)])
             ensure_compiled(first, kernel)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):

@@ -237,6 +237,25 @@ def kernel(members: Members):
     return module
 
 
+#: Member sets announced by :func:`plan` (their kernels are compiled on first use).
+_planned: list[Members] = []
+
+
+def plan(members: Members) -> None:
+    """Announce that this process will need ``members``: a smaller set it covers, needed first,
+    uses its kernel instead of compiling one of its own."""
+    _planned.append(members)
+
+
+def loaded_cover(members: Members) -> Members:
+    """A kernel loaded (or planned) in this process that holds ``members`` (the smallest), else
+    ``members``: a later study of the same process reuses the kernel an earlier one compiled."""
+    covering = [m for m in [*_by_members, *_planned] if m.covers(members)]
+    if not covering:
+        return members
+    return min(covering, key=lambda m: len(m.controller) + len(m.observer))
+
+
 def _load(members: Members):
     text = source(members)
     name = f"aofstsm_kernel_{key(members, text)}"

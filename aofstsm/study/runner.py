@@ -13,7 +13,7 @@ import pandas as pd
 import pyarrow as pa
 
 from aofstsm import __version__, dataset
-from aofstsm.engine import simulate_batch
+from aofstsm.engine import plan_kernels, simulate_batch
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
@@ -115,6 +115,9 @@ def run_study(
     settings = study_settings(name, overrides)
     if settings.get("include"):
         start = time.perf_counter()
+        # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
+        leaves = [s for s in settings["include"] if not study_settings(s, overrides).get("include")]
+        plan_kernels(r.config for sub in leaves for r in expand_study(sub, overrides))
         children = [
             run_study(sub, overrides, output_dir / sub, threads, log) for sub in settings["include"]
         ]
