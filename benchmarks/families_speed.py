@@ -1,0 +1,55 @@
+"""Steps/s (one thread, best of N kernel calls) of the variants the kernel rewrite was checked on.
+
+Run from a checkout's root, e.g. this one and a ``git archive`` of an earlier commit, alternately:
+``python benchmarks/families_speed.py 5`` prints one JSON line (variant → steps/s).
+"""
+
+import json
+import sys
+import time
+
+import numba
+
+from aofstsm import OutputConfig, RunConfig
+from aofstsm.config import load_arm
+from aofstsm.engine import call_kernel, kernel_args
+
+OF_NOISE = {"observer.feedback": "output", "noise.power": 4e-8}
+VARIANTS = {
+    "sf_full_T10": {"T": 10.0},
+    "of_noise_soe_T10": {"T": 10.0, **OF_NOISE, "memory.kind": "soe"},
+    "of_noise_window_T10": {"T": 10.0, **OF_NOISE, "memory.kind": "window"},
+    "fonftsm_sf_soe_T10": {"T": 10.0, "controller.kind": "fonftsm", "memory.kind": "soe"},
+    "planar3_sf_soe_T5": {
+        "T": 5.0,
+        "plant": "planar3",
+        "trajectory.kind": "sines",
+        "trajectory.offset": (0.3, -0.4, 0.2),
+        "controller.N": (1.99, 0.398, 0.035),
+        "memory.kind": "soe",
+    },
+}
+
+
+def main(repeats: int) -> dict:
+    numba.set_num_threads(1)
+    packed = {}
+    for name, changes in VARIANTS.items():
+        changes = dict(changes)
+        plant = changes.pop("plant", None)
+        base = RunConfig(plant=load_arm(f"conf/plant/{plant}.yaml")) if plant else RunConfig()
+        args = kernel_args([base.replace(**changes, output=OutputConfig(timeseries=False))])
+        call_kernel(args)  # compile or load, not timed
+        packed[name] = args
+    best = {}
+    for _ in range(repeats):
+        for name, args in packed.items():
+            start = time.perf_counter()
+            call_kernel(args)
+            rate = args.n_steps / (time.perf_counter() - start)
+            best[name] = max(best.get(name, 0.0), rate)
+    return best
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 5)))
