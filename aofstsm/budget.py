@@ -1,7 +1,7 @@
 """What a run costs before it runs: memory (per run and per kernel call) and full memory's time.
 
-The kernel allocates each run's buffers once (``aofstsm/kernels/loop.py``): the GL history
-(``buffer_length`` per joint, twice for FONFTSM's second surface term), the exact GL weights
+The kernel allocates each run's buffers once (``aofstsm/kernels/loop_template.py``): the GL history
+(``buffer_length`` per joint and fractional-memory input of the controller), the exact GL weights
 (``weights_length``; twice for the window, which needs D^β's own) and, for the whole call, the
 time-series output of every run. A run that cannot fit is refused at validation naming the
 field that makes it big, instead of failing to allocate inside a worker thread.
@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 import os
 
+from aofstsm import family
 from aofstsm.fractional.gl import MEMORY_KINDS, buffer_length, weights_length
 from aofstsm.kernels.layout import SIGNAL_NAMES
 
@@ -79,7 +80,8 @@ def run_bytes(config) -> dict[str, int]:
     terms = m.soe_terms if m.kind == "soe" else 0
     window = window_length(config)
     per_joint = buffer_length.py_func(kind, steps, window, m.soe_exact, terms)
-    copies = 2 if config.controller.kind == "fonftsm" else 1
+    # One history per fractional-memory input the controller declares (its MEMORY).
+    copies = len(family.resolve("controller", config.controller.kind).MEMORY)
     weights = weights_length.py_func(kind, steps, window, m.soe_exact)
     records = 0
     if config.output.timeseries:
@@ -158,7 +160,8 @@ def full_memory_seconds(config) -> float:
     """Estimated kernel time of a full-memory run's history sums (0 for other kinds)."""
     if config.memory.kind != "full":
         return 0.0
-    copies = 2 if config.controller.kind == "fonftsm" else 1
+    # One history per fractional-memory input the controller declares (its MEMORY).
+    copies = len(family.resolve("controller", config.controller.kind).MEMORY)
     products = float(config.n_steps) ** 2 * config.n_joints / 2 * copies
     return products * SECONDS_PER_PRODUCT
 

@@ -74,8 +74,8 @@ def run_job(
     if root is not None and resume and rid in dataset.written_run_ids(root):
         out(f"run {rid} is already in {root}/summary (resume): not simulated again")
         return None
-    announce_compile(out)
-    out(ready_line(ensure_compiled()))
+    announce_compile(out, config)
+    out(ready_line(ensure_compiled(config)))
     start = time.perf_counter()
     try:
         result = simulate(config, memory_budget=memory_budget)

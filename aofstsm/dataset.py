@@ -165,6 +165,14 @@ _NOT_COLUMNS = {"plant.links"}
 _TERMS = {"trajectory.amplitude", "trajectory.frequency", "trajectory.phase"}
 
 
+def _params_text(value):
+    """A member's own parameters (``controller.params``) as JSON text, null when it has none;
+    :func:`aofstsm.results.load` spreads them into ``controller.params.<name>`` columns."""
+    if not isinstance(value, dict) or not value:
+        return None
+    return json.dumps(value, sort_keys=True, default=str)
+
+
 def _number_or_none(v):
     if isinstance(v, (list, tuple)) and len(v) == 1:
         v = v[0]
@@ -210,6 +218,8 @@ def _config_layout() -> list[tuple[str, pa.DataType]]:
                 walk(hint, name + ".")
             elif name in _NOT_COLUMNS:
                 continue
+            elif hint is dict:  # a member's own parameters: one JSON text column
+                layout.append((name, pa.string()))
             elif hint in _SCALAR:
                 layout.append((name, _SCALAR[hint][0]))
             elif name in _FIXED_WIDTH:
@@ -244,6 +254,8 @@ def param_columns(config) -> dict[str, object]:
                 walk(value, name + ".")
             elif name in _NOT_COLUMNS:
                 continue
+            elif hint is dict:
+                out[name] = _params_text(value)
             elif hint in _SCALAR:
                 out[name] = _SCALAR[hint][1](value)
             elif name in _FIXED_WIDTH:

@@ -2,13 +2,13 @@
 
 :func:`simulate` runs one config, :func:`simulate_batch` many; both validate every config before
 anything is compiled, group the runs that share a structure (plant/controller/observer kinds,
-dt, T, outputs) and call the one batch kernel :func:`aofstsm.kernels.loop.run_batch` per group,
+dt, T, outputs) and call the batch kernel of the group's members (generated from
+:mod:`aofstsm.kernels.loop_template` by :mod:`aofstsm.kernels.codegen`) per group,
 so a batch of 1 and a batch of 10,000 go through the same code.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
@@ -18,20 +18,15 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from aofstsm import budget, stop
+from aofstsm import budget, family, stop
 from aofstsm import config as cfg
 from aofstsm import metrics as met
-from aofstsm.controllers import CONTROLLER_KINDS
-from aofstsm.controllers.super_twisting import N_JOINT_GAINS
 from aofstsm.fractional import MEMORY_KINDS
 from aofstsm.fractional.soe import soe_fit
+from aofstsm.kernels import codegen
 from aofstsm.kernels import layout as L
-from aofstsm.kernels.loop import run_batch
 from aofstsm.noise import noise_sigma
-from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
-from aofstsm.plants import PLANT_KINDS, serial, two_link
 from aofstsm.result import BatchResult, Result
-from aofstsm.trajectories import TRAJECTORY_KINDS, parameter_rows
 
 log = logging.getLogger("aofstsm")
 
@@ -47,67 +42,68 @@ class CompileInfo:
     from_cache: bool
 
 
-_compile_info: CompileInfo | None = None
+#: How each member set's kernel became ready in this process (first call measured).
+_compile_info: dict = {}
 
 
 def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
-    """The plant's parameter row (layouts in :mod:`aofstsm.plants.two_link` and
-    :mod:`aofstsm.plants.serial`; its length depends on the kind and, for serial arms, on n)."""
-    if plant.kind == "serial":
-        n = len(plant.links)
-        links = []
-        for i, link in enumerate(plant.links):
-            row = dataclasses.asdict(link)
-            row["Tc"] = cfg.coulomb_pair(f"plant.links[{i}].Tc", link.Tc)
-            links.append(row)
-        disturbance = np.stack(
-            [
-                cfg._per_joint(f"plant.{name}", getattr(plant, name), n)
-                for name in (
-                    "disturbance_viscous",
-                    "disturbance_amplitude",
-                    "disturbance_frequency",
-                )
-            ],
-            axis=1,
-        )
-        return serial.pack_row(
-            plant.convention,
-            plant.gravity_vector,
-            plant.coulomb_velocity,
-            plant.disturbance_scale,
-            links,
-            disturbance,
-        )
-    row = np.empty(two_link.N_PARAMS)
-    for idx, name in enumerate(two_link.PARAM_NAMES[:7]):
-        row[idx] = float(getattr(plant, name))
-    row[two_link.GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
-    row[two_link.DISTURBANCE_SCALE] = float(plant.disturbance_scale)
-    return row
+    """The plant's parameter row (its member's ``pack``: layouts in
+    :mod:`aofstsm.plants.two_link` and :mod:`aofstsm.plants.serial`)."""
+    return family.resolve("plant", plant.kind).pack(cfg.RunConfig(plant=plant))
 
 
 def trajectory_rows(c: cfg.RunConfig) -> np.ndarray:
-    """The run's (n, K) trajectory block (layout in :mod:`aofstsm.trajectories`)."""
+    """The run's (n, K) trajectory block (its member's ``pack``, or its declared PARAMS)."""
     tr = c.trajectory
-    n = c.n_joints
-    if tr.kind == "sines":
-        return parameter_rows(
-            "sines",
-            n,
-            offset=cfg._per_joint("trajectory.offset", tr.offset, n),
-            terms=cfg.sine_terms(tr, n),
-        )
-    if tr.kind == "min_jerk":
-        return parameter_rows(
-            "min_jerk",
-            n,
-            start=cfg._per_joint("trajectory.start", tr.start, n),
-            goal=cfg._per_joint("trajectory.goal", tr.goal, n),
-            t_start=tr.t_start,
-            duration=tr.duration,
-        )
-    return parameter_rows(tr.kind, n)
+    member = family.resolve("trajectory", tr.kind)
+    if hasattr(member, "PARAMS"):
+        source = family.member_source(member, tr, family.is_builtin("trajectory", tr.kind))
+        return family.pack_params(member.PARAMS, source, "trajectory.params.", c.n_joints)
+    return member.pack(tr, c.n_joints)
+
+
+def controller_rows(c: cfg.RunConfig) -> np.ndarray:
+    """The run's (n, P) controller block, from its member's declared PARAMS."""
+    ct = c.controller
+    member = family.resolve("controller", ct.kind)
+    builtin = family.is_builtin("controller", ct.kind)
+    source = family.member_source(member, ct, builtin)
+    prefix = "controller." if builtin else "controller.params."
+    return family.pack_params(member.PARAMS, source, prefix, c.n_joints)
+
+
+def members(c: cfg.RunConfig) -> codegen.Members:
+    """The compile-time choices of ``c``'s own kernel."""
+    return codegen.Members(
+        controller=(c.controller.kind,),
+        observer=(c.observer.feedback,),
+        trajectory=c.trajectory.kind,
+        plant=c.plant.kind,
+        memory=MEMORY_KINDS[c.memory.kind],
+    )
+
+
+def union_members(configs: Iterable[cfg.RunConfig]) -> dict[tuple, codegen.Members]:
+    """Per (trajectory, plant, memory kind), one kernel holding every controller and observer
+    the configs use: a study or sweep compiles one kernel per such triple, not one per
+    controller × observer (each compile costs about as much as the whole step loop)."""
+    found: dict[tuple, tuple[set, set]] = {}
+    for c in configs:
+        m = members(c)
+        ctrl, obs = found.setdefault((m.trajectory, m.plant, m.memory), (set(), set()))
+        ctrl.add(c.controller.kind)
+        obs.add(c.observer.feedback)
+    return {
+        key: codegen.Members(tuple(sorted(ctrl)), tuple(sorted(obs)), *key)
+        for key, (ctrl, obs) in found.items()
+    }
+
+
+def plan_kernels(configs: Iterable[cfg.RunConfig]) -> None:
+    """Announce the runs a process will simulate (in several calls, e.g. a study's parts): each
+    later call uses the one kernel per (trajectory, plant, memory kind) covering them all."""
+    for kernel in union_members(configs).values():
+        codegen.plan(kernel)
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:
@@ -129,16 +125,12 @@ def structure_key(c: cfg.RunConfig) -> tuple:
     )
 
 
-def _structure_array(c: cfg.RunConfig) -> np.ndarray:
+def _structure_array(c: cfg.RunConfig, kernel: codegen.Members) -> np.ndarray:
     s = np.zeros(len(L.STRUCTURE_NAMES), dtype=np.int64)
-    s[L.K_PLANT] = PLANT_KINDS[c.plant.kind]
-    s[L.K_TRAJECTORY] = TRAJECTORY_KINDS[c.trajectory.kind]
-    s[L.K_CONTROLLER] = CONTROLLER_KINDS[c.controller.kind]
-    s[L.K_FEEDBACK] = FEEDBACK_KINDS[c.observer.feedback]
-    s[L.K_DISCRETIZATION] = DISCRETIZATIONS[c.observer.discretization]
-    s[L.K_MEMORY] = MEMORY_KINDS[c.memory.kind]
     s[L.K_CAPUTO] = 1 if c.memory.definition == "caputo" else 0
     s[L.K_DECIMATION] = int(c.output.decimation)
+    s[L.K_CONTROLLER] = kernel.controller.index(c.controller.kind)
+    s[L.K_OBSERVER] = kernel.observer.index(c.observer.feedback)
     return s
 
 
@@ -159,12 +151,13 @@ class KernelArgs:
     plant_params: np.ndarray
     run_params: np.ndarray
     run_ints: np.ndarray
-    joint_gains: np.ndarray
+    controller_params: np.ndarray
     observer_params: np.ndarray
     initial_state: np.ndarray
     memory_coeffs: np.ndarray
     n_records: int
     trajectory_params: np.ndarray
+    members: codegen.Members
 
     def allocate_outputs(self):
         """Outputs of one call: status starts NOT_RUN and t_stop NaN, so a slot no run wrote
@@ -177,25 +170,14 @@ class KernelArgs:
             np.zeros((B, self.n_records, n, len(L.SIGNAL_NAMES))),
         )
 
-    def history_bytes(self, r: int) -> int:
-        """Bytes run ``r`` allocates inside the kernel for its fractional memory (history and
-        GL weights), the buffers that dominate a long run."""
-        from aofstsm.fractional.gl import buffer_length, weights_length
 
-        kind = int(self.structure[L.K_MEMORY])
-        n = self.initial_state.shape[1]
-        window = int(self.run_ints[r, L.I_WINDOW])
-        exact = int(self.run_ints[r, L.I_SOE_EXACT])
-        terms = self.memory_coeffs.shape[1] // 2
-        hist = buffer_length.py_func(kind, self.n_steps, window, exact, terms)
-        fonftsm = int(self.structure[L.K_CONTROLLER]) == CONTROLLER_KINDS["fonftsm"]
-        weights = 2 * weights_length.py_func(kind, self.n_steps, window, exact)
-        return 8 * (n * hist * (2 if fonftsm else 1) + weights)
-
-
-def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
-    """Pack validated configs of one structure into kernel arrays."""
+def kernel_args(
+    configs: Sequence[cfg.RunConfig], kernel: codegen.Members | None = None
+) -> KernelArgs:
+    """Pack validated configs of one structure into kernel arrays, for the kernel of ``kernel``
+    (default: the first config's own members)."""
     first = configs[0]
+    kernel = members(first) if kernel is None else kernel
     n = first.n_joints
     B = len(configs)
     plant_params = np.empty((B, plant_row(first.plant).size))
@@ -203,28 +185,26 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
     trajectory_params = np.zeros((B, n, max(b.shape[1] for b in blocks)))
     run_params = np.empty((B, len(L.RUN_PARAM_NAMES)))
     run_ints = np.empty((B, len(L.RUN_INT_NAMES)), dtype=np.int64)
-    joint_gains = np.empty((B, n, N_JOINT_GAINS))
-    observer_params = np.empty((B, n, len(L.OBSERVER_PARAM_NAMES)))
+    cblocks = [controller_rows(c) for c in configs]
+    controller_params = np.zeros((B, n, max(b.shape[1] for b in cblocks)))
+    observer = family.resolve("observer", first.observer.feedback)
+    oblocks = [observer.pack(c.observer, n) for c in configs]
+    observer_params = np.zeros((B, n, max(b.shape[1] for b in oblocks)))
     initial_state = np.empty((B, n, 2))
     memory_coeffs = np.zeros((B, 2 * first.memory.soe_terms if first.memory.kind == "soe" else 0))
     for r, c in enumerate(configs):
         plant_params[r] = plant_row(c.plant)
         trajectory_params[r, :, : blocks[r].shape[1]] = blocks[r]
         ct = c.controller
+        controller_params[r, :, : cblocks[r].shape[1]] = cblocks[r]
+        observer_params[r, :, : oblocks[r].shape[1]] = oblocks[r]
         run_params[r, L.R_BETA] = ct.beta
-        run_params[r, L.R_NU] = ct.nu
-        run_params[r, L.R_ZETA] = ct.zeta
-        run_params[r, L.R_GAMMA] = ct.gamma
         run_params[r, L.R_NOISE_SIGMA] = (
             noise_sigma(c.noise.power, c.noise.sample_time) if c.noise.power > 0 else 0.0
         )
         run_params[r, L.R_TRANSIENT] = cfg.transient_of(c)
         run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
         run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
-        run_params[r, L.R_GAMMA1] = ct.gamma1
-        run_params[r, L.R_GAMMA2] = ct.nu if ct.gamma2 is None else ct.gamma2
-        run_params[r, L.R_RHO] = ct.rho
-        run_params[r, L.R_MU] = ct.gamma if ct.mu is None else ct.mu
         run_ints[r, L.I_WINDOW] = budget.window_length(c)  # clamped to the steps
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed
@@ -234,47 +214,58 @@ def kernel_args(configs: Sequence[cfg.RunConfig]) -> KernelArgs:
             memory_coeffs[r] = soe_fit(
                 float(ct.beta) - 1.0, c.n_steps, int(c.memory.soe_exact), int(c.memory.soe_terms)
             )
-        for g, name in enumerate(("k1_bar", "k2_bar", "k1", "k2", "N")):
-            joint_gains[r, :, g] = cfg._per_joint(f"controller.{name}", getattr(ct, name), n)
-        joint_gains[r, :, 5:8] = cfg.sigma_rows("controller.sigma_hat0", ct.sigma_hat0, n)
-        observer_params[r, :, L.O_L] = cfg._per_joint("observer.L", c.observer.L, n)
-        observer_params[r, :, L.O_LAMBDA0 : L.O_LAMBDA2 + 1] = c.observer.lambdas
         initial_state[r, :, 0] = cfg._per_joint("plant.q0", c.plant.q0, n)
         initial_state[r, :, 1] = cfg._per_joint("plant.qdot0", c.plant.qdot0, n)
     return KernelArgs(
-        _structure_array(first),
+        _structure_array(first, kernel),
         first.n_steps,
         float(first.dt),
         plant_params,
         run_params,
         run_ints,
-        joint_gains,
+        controller_params,
         observer_params,
         initial_state,
         memory_coeffs,
         _n_records(first),
         trajectory_params,
+        kernel,
     )
 
 
+def kernel_for(args: KernelArgs):
+    """The driver of ``args``'s member set (generated and compiled or loaded once): the
+    ``prange`` batch driver, or for a single run the serial one (the same step loop, without
+    the parallel machinery's compile time)."""
+    module = codegen.kernel(args.members)
+    return module.run_serial if args.initial_state.shape[0] == 1 else module.run_batch
+
+
 def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None, outputs=None):
-    """Run the batch kernel on packed arrays in this thread; returns (metrics, status, t_stop,
-    timeseries). ``stop_flag`` (int64, shape (1,)): default a fresh zero flag."""
+    """Run the kernel on packed arrays in this thread; returns (metrics, status, t_stop,
+    timeseries).
+
+    ``stop_flag`` (int64, shape (1,)): set ``stop_flag[0] = 1`` from another thread to stop the
+    runs (each polls it every ``layout.STOP_POLL_STEPS`` steps; the kernel releases the GIL);
+    default a fresh zero flag.
+    """
     outputs = args.allocate_outputs() if outputs is None else outputs
-    run_batch(
+    if stop_flag is None:
+        stop_flag = np.zeros(1, dtype=np.int64)
+    kernel_for(args)(
         args.structure,
         args.n_steps,
         args.h,
         args.plant_params,
         args.run_params,
         args.run_ints,
-        args.joint_gains,
+        args.controller_params,
         args.observer_params,
         args.initial_state,
         args.trajectory_params,
         args.memory_coeffs,
         *outputs,
-        np.zeros(1, dtype=np.int64) if stop_flag is None else stop_flag,
+        stop_flag,
     )
     return outputs
 
@@ -285,15 +276,18 @@ def _kernel_in_worker(args: KernelArgs, outputs, threads: int):
     call_kernel(args, stop.FLAG, outputs)
 
 
-def _need(args: KernelArgs, r: int) -> str:
-    need = args.history_bytes(r)
+def _need(config: cfg.RunConfig) -> str:
+    parts = budget.run_bytes(config)
+    need = parts["history"] + parts["window"]
     return (
         f"{need / 2**30:.3g} GiB of fractional-memory history and GL weights "
-        f"for {args.n_steps} steps"
+        f"for {config.n_steps} steps"
     )
 
 
-def check_slots(args: KernelArgs, status, t_stop, stopped: bool) -> list[tuple[str, str]]:
+def check_slots(
+    args: KernelArgs, configs, status, t_stop, stopped: bool
+) -> list[tuple[str, str]]:
     """``(status name, message)`` of every slot after a kernel call (model §2).
 
     A slot still NOT_RUN was interrupted before it started (after a stop request) or failed
@@ -313,7 +307,7 @@ def check_slots(args: KernelArgs, status, t_stop, stopped: bool) -> list[tuple[s
                 (
                     "failed",
                     "the run did not start: the kernel could not allocate its per-run buffers "
-                    f"({_need(args, j)})",
+                    f"({_need(configs[j])})",
                 )
             )
         elif code == L.STATUS_OK and not (math.isfinite(ts) and math.isclose(ts, T)):
@@ -329,22 +323,43 @@ def check_slots(args: KernelArgs, status, t_stop, stopped: bool) -> list[tuple[s
     return out
 
 
-def ensure_compiled() -> CompileInfo:
-    """Compile (or load from Numba's cache) the batch kernel once per process, timed."""
-    global _compile_info
-    if _compile_info is None:
-        hits_before = sum(run_batch.stats.cache_hits.values())
+def _kernel_cache_counts(args: KernelArgs) -> tuple[int, int]:
+    """Numba's (cache hits, cache misses) so far for ``args``'s kernel (both dispatchers)."""
+    module = codegen.kernel(args.members)
+    hits = misses = 0
+    for dispatcher in (module.run_batch, module.run_serial, module.simulate_run):
+        hits += sum(dispatcher.stats.cache_hits.values())
+        misses += sum(dispatcher.stats.cache_misses.values())
+    return hits, misses
+
+
+def ensure_compiled(
+    config: cfg.RunConfig | None = None, kernel: codegen.Members | None = None, batch=False
+) -> CompileInfo:
+    """Compile (or load from Numba's cache) the kernel of ``config``'s members (or ``kernel``,
+    a union holding them), timed once per process; ``batch``: its parallel driver too.
+    Without a config: the first kernel this process made ready, else the paper run's."""
+    if config is None:
+        if _compile_info:
+            return next(iter(_compile_info.values()))
+        config = cfg.RunConfig()
+    key = (members(config) if kernel is None else kernel, batch)
+    if key not in _compile_info:
+        tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
+        args = kernel_args([tiny] * (2 if batch else 1), key[0])
+        hits_before, _ = _kernel_cache_counts(args)
         start = time.perf_counter()
-        call_kernel(kernel_args([cfg.RunConfig(T=1e-3, output=cfg.OutputConfig(timeseries=False))]))
+        call_kernel(args)
         seconds = time.perf_counter() - start
-        from_cache = sum(run_batch.stats.cache_hits.values()) > hits_before
-        _compile_info = CompileInfo(seconds, from_cache)
+        hits, _ = _kernel_cache_counts(args)
+        _compile_info[key] = CompileInfo(seconds, hits > hits_before)
         log.debug(
-            "kernel ready in %.2f s (%s)",
+            "kernel %s ready in %.2f s (%s)",
+            key,
             seconds,
-            "loaded from cache" if from_cache else "compiled",
+            "loaded from cache" if hits > hits_before else "compiled",
         )
-    return _compile_info
+    return _compile_info[key]
 
 
 def _validate_all(configs: Iterable[cfg.RunConfig]) -> list[cfg.RunConfig]:
@@ -374,7 +389,9 @@ def _unfinished(config: cfg.RunConfig, status: str, message: str) -> Result:
     )
 
 
-def _run_chunk(configs: list[cfg.RunConfig], threads: int) -> list[Result]:
+def _run_chunk(
+    configs: list[cfg.RunConfig], threads: int, kernel: codegen.Members | None = None
+) -> list[Result]:
     """One kernel call over ``configs`` (one structure), in a worker thread; every slot checked.
 
     A chunk whose outputs cannot be allocated, or whose kernel call raises (Numba raises a
@@ -384,12 +401,12 @@ def _run_chunk(configs: list[cfg.RunConfig], threads: int) -> list[Result]:
     if stop.requested() is not None:
         return [_unfinished(c, "interrupted", "interrupted before it started") for c in configs]
     start = time.perf_counter()
-    args = kernel_args(configs)
+    args = kernel_args(configs, kernel)
     try:
         outputs = args.allocate_outputs()
     except MemoryError as err:
         if len(configs) > 1:
-            return [r for c in configs for r in _run_chunk([c], threads)]
+            return [r for c in configs for r in _run_chunk([c], threads, kernel)]
         need = args.n_records * configs[0].n_joints * len(L.SIGNAL_NAMES) * 8
         return [
             _unfinished(
@@ -403,20 +420,20 @@ def _run_chunk(configs: list[cfg.RunConfig], threads: int) -> list[Result]:
         stop.run_in_thread(_kernel_in_worker, args, outputs, threads)
     except Exception as err:
         if len(configs) > 1:
-            return [r for c in configs for r in _run_chunk([c], threads)]
+            return [r for c in configs for r in _run_chunk([c], threads, kernel)]
         return [
             _unfinished(
                 configs[0],
                 "failed",
                 f"the run could not run: the kernel call raised {type(err).__name__} "
-                f"({err}); its per-run buffers need {_need(args, 0)}",
+                f"({err}); its per-run buffers need {_need(configs[0])}",
             )
         ]
     metrics, status, t_stop, series = outputs
     wall = (time.perf_counter() - start) / len(configs)
     first = configs[0]
     t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h
-    checked = check_slots(args, status, t_stop, stop.requested() is not None)
+    checked = check_slots(args, configs, status, t_stop, stop.requested() is not None)
     return [
         Result(
             config=c,
@@ -464,7 +481,6 @@ def simulate_batch(
     if problem is not None:
         raise cfg.ConfigError(*problem)
     budget.warn_if_slow(configs, live)
-    ensure_compiled()
     previous_threads = numba.get_num_threads()
     if threads is not None:
         if not (isinstance(threads, int) and 1 <= threads <= numba.config.NUMBA_NUM_THREADS):
@@ -475,9 +491,13 @@ def simulate_batch(
     groups: dict[tuple, list[int]] = {}
     for index, c in enumerate(configs):
         groups.setdefault(structure_key(c), []).append(index)
+    kernels = union_members(configs)
     with stop.signals() as outermost:
         for indices in groups.values():
             first = configs[indices[0]]
+            m = members(first)
+            kernel = codegen.loaded_cover(kernels[(m.trajectory, m.plant, m.memory)])
+            ensure_compiled(first, kernel)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
                 if threads is not None:
@@ -488,7 +508,8 @@ def simulate_batch(
                     # so it does not wake the thread pool.
                     n_threads = 1 if len(chunk) == 1 else previous_threads
                 chunk_configs = [configs[i] for i in chunk]
-                for i, result in zip(chunk, _run_chunk(chunk_configs, n_threads), strict=True):
+                chunk_results = _run_chunk(chunk_configs, n_threads, kernel)
+                for i, result in zip(chunk, chunk_results, strict=True):
                     results[i] = result
         signum = stop.requested()
     if signum is not None and outermost:

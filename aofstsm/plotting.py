@@ -103,7 +103,7 @@ CONTROLLER_COLORS = {
     "aofstsm": "#0072B2",  # blue: the proposed method
     "ofstsm": "#009E73",  # green
     "fonftsm": "#D55E00",  # vermillion: the comparison controller
-    "super_twisting": "#CC79A7",  # baselines (if present)
+    "sta": "#CC79A7",  # baselines
     "boundary_layer": "#E69F00",
     "computed_torque": "#56B4E9",
 }

@@ -88,6 +88,23 @@ def _summary(roots) -> pd.DataFrame:
     return df.sort_values(["_root", "job"], kind="stable").reset_index(drop=True)
 
 
+def _spread_params(frame: pd.DataFrame) -> pd.DataFrame:
+    """Members' own parameters, stored as JSON text (``controller.params``), as one column per
+    parameter (``controller.params.kp``), so a sweep over them pivots like any other field."""
+    import json
+
+    for name in [c for c in frame.columns if c.endswith(".params")]:
+        texts = frame[name]
+        if texts.isna().all():
+            continue
+        spread = pd.DataFrame(
+            [json.loads(t) if isinstance(t, str) else {} for t in texts], index=frame.index
+        )
+        for key in spread.columns:
+            frame[f"{name}.{key}"] = spread[key]
+    return frame
+
+
 def load(path, kind: str = "summary", *, run=None, job=None, columns=None) -> pd.DataFrame:
     """Read a run's or a sweep's results as a DataFrame.
 
@@ -113,7 +130,7 @@ def load(path, kind: str = "summary", *, run=None, job=None, columns=None) -> pd
     roots = _roots(path)
     summary = _summary(roots)
     if kind == "summary":
-        out = summary.drop(columns=["_part", "_root"], errors="ignore")
+        out = _spread_params(summary.drop(columns=["_part", "_root"], errors="ignore"))
         return out if columns is None else out[list(columns)]
     if kind != "timeseries":
         raise ValueError(f"kind = {kind!r} is not allowed: 'summary' or 'timeseries'")

@@ -1,7 +1,8 @@
 """What the user sees before the kernel is ready: one line when it must compile first.
 
-A cold compile of the fused kernel takes 30–40 s on a 2-core x86-64 machine (README) and
-longer under load; without a word first, the command looks hung.
+A cold compile of a member set's kernel takes about 10–15 s on a 2-core x86-64 machine
+(``python -m benchmarks.coldstart``, benchmarks/README.md) and longer under load; without a word
+first, the command looks hung.
 """
 
 from __future__ import annotations
@@ -9,30 +10,37 @@ from __future__ import annotations
 #: Shown before a compile (the README's measured 30–40 s, with margin for a loaded machine).
 COMPILE_NOTICE = (
     "compiling the simulation kernel (first run on this machine, or after an update): "
-    "about 30-70 s; later runs load it from Numba's cache in under a second"
+    "about 10-60 s; later runs load it from Numba's cache in under a second"
 )
 
 
-def kernel_is_cached() -> bool:
-    """Whether Numba's on-disk cache holds a kernel for the current sources.
+def kernel_is_cached(config=None, batch: bool = False) -> bool:
+    """Whether Numba's on-disk cache holds the kernel of ``config``'s members (default: the
+    paper run's) for the current sources: its serial driver, or with ``batch`` the ``prange``
+    one.
 
     Reads the cache's index the way Numba does (its source stamp must match); any doubt
     counts as "not cached", which at worst prints the notice once too often.
     """
+    from aofstsm import config as cfg
     from aofstsm import engine
-    from aofstsm.kernels.loop import run_batch
+    from aofstsm.kernels import codegen
 
-    if engine._compile_info is not None:
-        return True
+    config = cfg.RunConfig() if config is None else config
     try:
-        return bool(run_batch._cache._cache_file._load_index())
+        module = codegen.kernel(engine.members(config))
+        dispatcher = module.run_batch if batch else module.run_serial
+        if dispatcher.signatures:  # compiled or loaded in this process already
+            return True
+        return bool(dispatcher._cache._cache_file._load_index())
     except Exception:  # a Numba without this layout: say it may compile
         return False
 
 
-def announce_compile(out=print) -> None:
-    """Print :data:`COMPILE_NOTICE` if the next :func:`aofstsm.ensure_compiled` will compile."""
-    if not kernel_is_cached():
+def announce_compile(out=print, config=None, batch: bool = False) -> None:
+    """Print :data:`COMPILE_NOTICE` if the kernel of ``config`` (see :func:`kernel_is_cached`)
+    will compile before it runs."""
+    if not kernel_is_cached(config, batch):
         out(COMPILE_NOTICE)
 
 

@@ -105,7 +105,7 @@ def build(config: cfg.RunConfig):
     )
     as_printed = p.gravity == "as_printed"
     dist = float(p.disturbance_scale)
-    gains = args.joint_gains[0]
+    gains = args.controller_params[0]  # the super-twisting member's row: k1_bar ... sigma
     k1_bar, k2_bar, k1, k2, N_gain = (jnp.asarray(gains[:, j]) for j in range(5))
     sigma_hat0 = jnp.asarray(gains[:, 5:8])
     ct = config.controller
@@ -114,7 +114,7 @@ def build(config: cfg.RunConfig):
     h, n_steps = float(config.dt), int(config.n_steps)
     output_feedback = config.observer.feedback == "output"
     taylor = config.observer.discretization == "taylor"
-    L_obs = args.observer_params[0, :, 0]
+    L_obs = np.array(cfg._per_joint("observer.L", config.observer.L, 2))
     lam0, lam1, lam2 = config.observer.lambdas
     c0 = jnp.asarray(lam2 * L_obs ** (1.0 / 3.0))
     c1 = jnp.asarray(lam1 * np.sqrt(L_obs))
@@ -122,7 +122,7 @@ def build(config: cfg.RunConfig):
     sigma_noise = float(args.run_params[0, L.R_NOISE_SIGMA])
     hold = int(args.run_ints[0, L.I_NOISE_HOLD])
     bound = float(config.metrics.divergence_bound)
-    transient = float(config.metrics.transient)
+    transient = cfg.transient_of(config)
     scale_int = h ** (1.0 - beta)
     # wpad[m] = w_{m−N} for m ≥ N, else 0: the slice at k + 1 lines w_0 up with x_k.
     wpad = jnp.asarray(np.concatenate([np.zeros(n_steps), _gl_weights(beta - 1.0, n_steps)]))

@@ -58,7 +58,7 @@ def test_compile_notice_comes_before_the_ready_line_only_when_compiling(monkeypa
     from aofstsm import cli as app
     from aofstsm import engine
 
-    monkeypatch.setattr(startup, "kernel_is_cached", lambda: cached)
+    monkeypatch.setattr(startup, "kernel_is_cached", lambda *args, **kw: cached)
     info = engine.CompileInfo(0.25 if cached else 41.0, cached)
     monkeypatch.setattr(engine, "ensure_compiled", lambda: info)
     lines = []

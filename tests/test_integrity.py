@@ -99,14 +99,15 @@ def test_a_run_that_cannot_allocate_fails_and_the_others_run(compiled, monkeypat
 
 
 def test_every_slot_is_checked_after_the_kernel():
-    args = kernel_args([aofstsm.RunConfig(T=0.5, output=aofstsm.config.OutputConfig(False))] * 5)
+    configs = [aofstsm.RunConfig(T=0.5, output=aofstsm.config.OutputConfig(False))] * 5
+    args = kernel_args(configs)
     status = np.array(
         [L.STATUS_OK, L.STATUS_OK, L.STATUS_NOT_RUN, L.STATUS_INTERRUPTED, L.STATUS_DIVERGED]
     )
     t_stop = np.array([0.5, 0.25, np.nan, 0.1, 0.3])
-    names = [name for name, _ in check_slots(args, status, t_stop, stopped=False)]
+    names = [name for name, _ in check_slots(args, configs, status, t_stop, stopped=False)]
     assert names == ["ok", "failed", "failed", "interrupted", "diverged"]
-    names = [name for name, _ in check_slots(args, status, t_stop, stopped=True)]
+    names = [name for name, _ in check_slots(args, configs, status, t_stop, stopped=True)]
     assert names[2] == "interrupted"
     assert args.allocate_outputs()[1].tolist() == [L.STATUS_NOT_RUN] * 5
     assert np.isnan(args.allocate_outputs()[2]).all()

@@ -11,7 +11,7 @@ import pandas as pd
 from aofstsm import dataset
 from aofstsm._version import __version__
 from aofstsm.config import validate
-from aofstsm.engine import simulate_batch
+from aofstsm.engine import plan_kernels, simulate_batch
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.study import figures
 from aofstsm.study.definitions import expand_study, study_settings
@@ -84,6 +84,9 @@ def run_study(
         return comparison.run(name, settings, overrides, output_dir, log)
     if settings.get("include"):
         start = time.perf_counter()
+        # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
+        leaves = [s for s in settings["include"] if not study_settings(s, overrides).get("include")]
+        plan_kernels(r.config for sub in leaves for r in expand_study(sub, overrides))
         children = [
             run_study(sub, overrides, output_dir / sub, threads, log, before_compile, memory_budget)
             for sub in settings["include"]

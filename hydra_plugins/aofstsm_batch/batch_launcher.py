@@ -662,7 +662,10 @@ class BatchLauncher(Launcher):
         if self.executor == "local" and any(job.error is None for job in jobs):
             from aofstsm.startup import announce_compile
 
-            announce_compile(lambda line: print(f"aofstsm: {line}", flush=True))
+            first = next(job.config for job in jobs if job.error is None)
+            announce_compile(
+                lambda line: print(f"aofstsm: {line}", flush=True), first, batch=len(jobs) > 1
+            )
         # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
         # is one kernel call unless chunk_size says otherwise; every job returns a score.
         tuning = optimizing(self.config.hydra.sweeper)
