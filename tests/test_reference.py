@@ -11,6 +11,7 @@ import pytest
 
 import aofstsm
 from aofstsm.kernels.layout import SIGNAL_NAMES
+from aofstsm.metrics import METRIC_NAMES
 
 DATA = pathlib.Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
@@ -43,12 +44,28 @@ def test_reference_covers_every_family():
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_unchanged_to_rounding(results, name):
     r = results[name]
+    # SOE's fit itself changed since (a wider rate grid and another least-squares solver, far
+    # closer to the direct sum: docs/model.md §5), so its families agree to the old fit's
+    # accuracy (~1e-6 in the memory), not to rounding; every other family to rounding.
+    rtol = 1e-6 if r.config.memory.kind == "soe" else 1e-12
     assert r.status == str(REF[f"{name}/status"])
     assert r.t_stop == pytest.approx(float(REF[f"{name}/t_stop"]), abs=1e-12)
-    np.testing.assert_allclose(r.metrics, REF[f"{name}/metrics"], rtol=1e-12, atol=1e-14)
+    # The reference's "after" metrics are NaN where its runs were shorter than the 1 s transient
+    # of the time (the default transient is now T/2 for short runs); every other metric, and
+    # every "after" metric the reference has, compares to rounding.
+    ref_metrics = REF[f"{name}/metrics"]
+    after = [i for i, m in enumerate(METRIC_NAMES) if m.endswith("_after")]
+    other = [i for i in range(len(METRIC_NAMES)) if i not in after]
+    np.testing.assert_allclose(
+        r.metrics[:, other], ref_metrics[:, other], rtol=rtol, atol=1e-14, equal_nan=True
+    )
+    taken = np.isfinite(ref_metrics[:, after])
+    np.testing.assert_allclose(
+        r.metrics[:, after][taken], ref_metrics[:, after][taken], rtol=rtol, atol=1e-14
+    )
     ref = REF[f"{name}/timeseries"]
     skip = [SIGNAL_NAMES.index(s) for s in NOT_OWNED[r.config.controller.kind]]
     keep = [i for i in range(len(SIGNAL_NAMES)) if i not in skip]
     np.testing.assert_allclose(
-        r.timeseries[..., keep], ref[..., keep], rtol=1e-12, atol=1e-14, equal_nan=True
+        r.timeseries[..., keep], ref[..., keep], rtol=rtol, atol=1e-14, equal_nan=True
     )

@@ -89,11 +89,16 @@ def cases():
     return out
 
 
+#: The defaults the reference was taken under, where the engine's defaults moved since: memory
+#: was ``full`` and SOE had K = 64 exact weights and M = 20 exponentials.
+TAKEN_UNDER = {"memory.kind": "full", "memory.soe_exact": 64, "memory.soe_terms": 20}
+
+
 def build(name, changes, plant):
     from aofstsm import RunConfig
 
     c = RunConfig() if plant is None else RunConfig(plant=plant)
-    return c.replace(**changes)
+    return c.replace(**{**TAKEN_UNDER, **changes})
 
 
 def main(argv=None):
