@@ -18,7 +18,6 @@ from __future__ import annotations
 import logging
 import os
 
-from aofstsm import family
 from aofstsm.fractional.gl import MEMORY_KINDS, buffer_length, weights_length
 from aofstsm.kernels.layout import SIGNAL_NAMES
 
@@ -81,7 +80,7 @@ def run_bytes(config) -> dict[str, int]:
     window = window_length(config)
     per_joint = buffer_length.py_func(kind, steps, window, m.soe_exact, terms)
     # One history per fractional-memory input the controller declares (its MEMORY).
-    copies = len(family.resolve("controller", config.controller.kind).MEMORY)
+    copies = config.controller.memory_inputs
     weights = weights_length.py_func(kind, steps, window, m.soe_exact)
     records = 0
     if config.output.timeseries:
@@ -161,7 +160,7 @@ def full_memory_seconds(config) -> float:
     if config.memory.kind != "full":
         return 0.0
     # One history per fractional-memory input the controller declares (its MEMORY).
-    copies = len(family.resolve("controller", config.controller.kind).MEMORY)
+    copies = config.controller.memory_inputs
     products = float(config.n_steps) ** 2 * config.n_joints / 2 * copies
     return products * SECONDS_PER_PRODUCT
 

@@ -122,7 +122,7 @@ class Param:
 
     def allowed(self) -> str:
         """The range in words (for the docs)."""
-        from aofstsm.config import _range_text
+        from aofstsm.values import _range_text
 
         return _range_text(self.low, self.high, self.low_open, self.high_open).lstrip(", ")
 
@@ -262,7 +262,7 @@ def member_source(member, group, builtin: bool) -> dict:
 
 
 def _config_error(field, value, allowed):
-    from aofstsm.config import ConfigError
+    from aofstsm.values import ConfigError
 
     return ConfigError(field, value, allowed)
 
@@ -276,7 +276,7 @@ def pack_params(params, source, prefix: str, n: int):
     """The (n, P) float64 block of declared parameters (P = Σ size), validated."""
     import numpy as np
 
-    from aofstsm import config as cfg
+    from aofstsm import values as cfg
 
     raw = param_values(params, source, prefix)
     columns = []
@@ -299,7 +299,7 @@ def pack_params(params, source, prefix: str, n: int):
 
 
 def _sized_rows(name, v, n, size, rules):
-    from aofstsm import config as cfg
+    from aofstsm import values as cfg
 
     if isinstance(v, (list, tuple)) and len(v) == size and all(cfg._is_number(x) for x in v):
         row = [cfg._number(f"{name}[{c}]", x, **rules) for c, x in enumerate(v)]

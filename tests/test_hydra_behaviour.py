@@ -60,7 +60,7 @@ def test_compile_notice_comes_before_the_ready_line_only_when_compiling(monkeypa
 
     monkeypatch.setattr(startup, "kernel_is_cached", lambda *args, **kw: cached)
     info = engine.CompileInfo(0.25 if cached else 41.0, cached)
-    monkeypatch.setattr(engine, "ensure_compiled", lambda: info)
+    monkeypatch.setattr(engine, "ensure_compiled", lambda *args, **kw: info)
     lines = []
     app.run_job(RunConfig(T=0.05, metrics=MetricsConfig(transient=0.0)), lines.append)
     ready = next(i for i, line in enumerate(lines) if line.startswith("kernel ready in"))

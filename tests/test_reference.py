@@ -46,8 +46,9 @@ def test_unchanged_to_rounding(results, name):
     r = results[name]
     # SOE's fit itself changed since (a wider rate grid and another least-squares solver, far
     # closer to the direct sum: docs/model.md §5), so its families agree to the old fit's
-    # accuracy (~1e-6 in the memory), not to rounding; every other family to rounding.
-    rtol = 1e-6 if r.config.memory.kind == "soe" else 1e-12
+    # accuracy, not to rounding: ~1e-6 in the memory, amplified to 5e-5 by the end of the
+    # unstable planar3 OF run. Every other family compares to rounding.
+    rtol = 1e-4 if r.config.memory.kind == "soe" else 1e-12
     assert r.status == str(REF[f"{name}/status"])
     assert r.t_stop == pytest.approx(float(REF[f"{name}/t_stop"]), abs=1e-12)
     # The reference's "after" metrics are NaN where its runs were shorter than the 1 s transient

@@ -56,7 +56,9 @@ def test_a_run_too_big_for_memory_is_refused_naming_what_makes_it_big(monkeypatc
     monkeypatch.setattr(budget, "_available", (0.0, 0))
     err = refused(RunConfig(T=1e9))
     assert err.field == "output.timeseries" and "output=summary" in str(err)
-    no_series = RunConfig(T=1e9, output=aofstsm.OutputConfig(timeseries=False))
+    no_series = RunConfig(T=1e9, output=aofstsm.OutputConfig(timeseries=False)).replace(
+        **{"memory.kind": "full"}  # the O(n) history (the default SOE memory is O(1))
+    )
     err = refused(no_series)
     assert err.field == "T" and "memory=soe" in str(err) and "GB" in str(err)
     window = no_series.replace(
@@ -66,7 +68,9 @@ def test_a_run_too_big_for_memory_is_refused_naming_what_makes_it_big(monkeypatc
 
 
 def test_estimate_matches_the_kernels_buffers():
-    c = RunConfig(T=2.0, output=aofstsm.OutputConfig(decimation=10))
+    c = RunConfig(T=2.0, output=aofstsm.OutputConfig(decimation=10)).replace(
+        **{"memory.kind": "full"}
+    )
     parts = budget.run_bytes(c)
     n_steps = 2000
     assert parts["history"] == 8 * n_steps * 2  # one double per step and joint
@@ -126,7 +130,7 @@ def test_window_longer_than_the_run_is_the_same_run(compiled):
 
 def test_slow_full_memory_warns_once_with_the_time_and_soe(monkeypatch, caplog):
     monkeypatch.setattr(budget, "_warned", False)
-    long = [RunConfig(T=1e4)]
+    long = [RunConfig(T=1e4).replace(**{"memory.kind": "full"})]
     assert budget.full_memory_seconds(long[0]) == pytest.approx(0.56e-9 * 1e14, rel=1e-9)
     with caplog.at_level(logging.WARNING, logger="aofstsm"):
         text = budget.warn_if_slow(long, threads=1)
@@ -134,7 +138,9 @@ def test_slow_full_memory_warns_once_with_the_time_and_soe(monkeypatch, caplog):
     assert text and "memory=soe" in text and " h " in text
     assert again is None and caplog.text.count("O(n_steps^2)") == 1
     monkeypatch.setattr(budget, "_warned", False)
-    assert budget.warn_if_slow([RunConfig()], threads=1) is None  # 10 s: about 0.6 s
+    full10 = RunConfig().replace(**{"memory.kind": "full"})
+    assert budget.warn_if_slow([full10], threads=1) is None  # 10 s: about 0.6 s
+    assert budget.warn_if_slow([RunConfig(T=1e4)], threads=1) is None  # the default SOE: O(n)
 
 
 def test_result_metric_counts_joints_from_one():

@@ -125,7 +125,7 @@ STATE_SIZE = 3
 
 def pack(observer, n):
     """Per joint (c0, c1, c2, discretization) for :func:`advance`."""
-    from aofstsm import config as cfg
+    from aofstsm import values as cfg
 
     Ls = cfg._per_joint("observer.L", observer.L, n)
     rows = np.empty((n, 4))

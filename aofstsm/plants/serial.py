@@ -533,7 +533,7 @@ def pack(config):
 
     import numpy as np
 
-    from aofstsm import config as cfg
+    from aofstsm import values as cfg
 
     plant = config.plant
     n = len(plant.links)

@@ -48,20 +48,9 @@ def parameter_rows(
     n numbers.
     """
     if kind == "sines":
-        width = max((len(t) for t in terms), default=0)
-        rows = np.zeros((n, 1 + 3 * max(width, 1)))
-        for i in range(n):
-            rows[i, 0] = offset[i]
-            for k, (amp, w, phi) in enumerate(terms[i]):
-                rows[i, 1 + 3 * k : 4 + 3 * k] = (amp, w, phi)
-        return rows
+        return sines.rows(n, offset, terms)
     if kind == "min_jerk":
-        rows = np.empty((n, 4))
-        rows[:, 0] = start
-        rows[:, 1] = goal
-        rows[:, 2] = t_start
-        rows[:, 3] = duration
-        return rows
+        return min_jerk.rows(n, start, goal, t_start, duration)
     return np.zeros((n, 1))
 
 

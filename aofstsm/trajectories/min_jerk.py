@@ -8,22 +8,32 @@ ends. Block ``[q_start_i, q_goal_i, t_start, T_m]`` (K = 4).
 
 from __future__ import annotations
 
+import numpy as np
+
 from aofstsm._jit import njit
 
 JOINTS = 0
 
 
-def pack(trajectory, n):
-    from aofstsm import config as cfg
-    from aofstsm.trajectories import parameter_rows
+def rows(n, start, goal, t_start, duration):
+    """The (n, 4) block: per joint q_start, q_goal, t_start, duration."""
+    out = np.empty((n, 4))
+    out[:, 0] = start
+    out[:, 1] = goal
+    out[:, 2] = t_start
+    out[:, 3] = duration
+    return out
 
-    return parameter_rows(
-        "min_jerk",
+
+def pack(trajectory, n):
+    from aofstsm import values as cfg
+
+    return rows(
         n,
-        start=cfg._per_joint("trajectory.start", trajectory.start, n),
-        goal=cfg._per_joint("trajectory.goal", trajectory.goal, n),
-        t_start=trajectory.t_start,
-        duration=trajectory.duration,
+        cfg._per_joint("trajectory.start", trajectory.start, n),
+        cfg._per_joint("trajectory.goal", trajectory.goal, n),
+        trajectory.t_start,
+        trajectory.duration,
     )
 
 

@@ -9,20 +9,29 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from aofstsm._jit import njit
 
 JOINTS = 0
 
 
-def pack(trajectory, n):
-    from aofstsm import config as cfg
-    from aofstsm.trajectories import parameter_rows
+def rows(n, offset, terms):
+    """The (n, 1 + 3 K) block: per joint its offset, then (A, ω, φ) of each of its K terms."""
+    width = max((len(t) for t in terms), default=0)
+    out = np.zeros((n, 1 + 3 * max(width, 1)))
+    for i in range(n):
+        out[i, 0] = offset[i]
+        for k, (amp, w, phi) in enumerate(terms[i]):
+            out[i, 1 + 3 * k : 4 + 3 * k] = (amp, w, phi)
+    return out
 
-    return parameter_rows(
-        "sines",
-        n,
-        offset=cfg._per_joint("trajectory.offset", trajectory.offset, n),
-        terms=cfg.sine_terms(trajectory, n),
+
+def pack(trajectory, n):
+    from aofstsm import values as cfg
+
+    return rows(
+        n, cfg._per_joint("trajectory.offset", trajectory.offset, n), cfg.sine_terms(trajectory, n)
     )
 
 
