@@ -70,8 +70,8 @@ def window_length(config) -> int:
 
 
 def run_bytes(config) -> dict[str, int]:
-    """Bytes one (validated) run allocates: ``history``, ``window`` (GL weights) and
-    ``timeseries``."""
+    """Bytes one (validated) run allocates: ``history``, ``window`` (GL weights),
+    ``timeseries`` and, for SOE memory, the ``fit``'s weights (while the run is packed)."""
     m = config.memory
     kind = MEMORY_KINDS[m.kind]
     n = config.n_joints
@@ -90,6 +90,8 @@ def run_bytes(config) -> dict[str, int]:
         "history": 8 * per_joint * n * copies,
         "window": 8 * weights * (2 if m.kind == "window" else 1),
         "timeseries": 8 * records * n * len(SIGNAL_NAMES),
+        # The SOE fit evaluates the GL weights up to the horizon while the run is packed.
+        "fit": 8 * steps if m.kind == "soe" and steps > m.soe_exact else 0,
     }
 
 

@@ -401,7 +401,12 @@ def _run_chunk(
     if stop.requested() is not None:
         return [_unfinished(c, "interrupted", "interrupted before it started") for c in configs]
     start = time.perf_counter()
-    args = kernel_args(configs, kernel)
+    try:
+        args = kernel_args(configs, kernel)
+    except MemoryError as err:  # the SOE fit's weights of a very long run, say
+        if len(configs) > 1:
+            return [r for c in configs for r in _run_chunk([c], threads, kernel)]
+        return [_unfinished(configs[0], "failed", f"could not pack the run's arrays: {err}")]
     try:
         outputs = args.allocate_outputs()
     except MemoryError as err:

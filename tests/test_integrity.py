@@ -122,7 +122,8 @@ def test_the_kernel_honours_the_stop_flag(compiled):
     _, status, t_stop, _ = call_kernel(args, flag)
     assert status.tolist() == [L.STATUS_NOT_RUN] * 2 and np.isnan(t_stop).all()
     # Set from another thread while the kernel runs (nogil): it stops at a poll point.
-    long = aofstsm.RunConfig(T=30.0, output=aofstsm.config.OutputConfig(False))
+    # 3e6 steps of the default O(1) memory: about 2 s at 1.4e6 steps/s, so 0.5 s is mid-run.
+    long = aofstsm.RunConfig(T=3000.0, output=aofstsm.config.OutputConfig(False))
     args = kernel_args([long])
     outputs = args.allocate_outputs()
     stop.request()
@@ -138,7 +139,7 @@ def test_the_kernel_honours_the_stop_flag(compiled):
         stop.FLAG[0] = 0
     _, status, t_stop, _ = outputs
     assert status[0] == L.STATUS_INTERRUPTED
-    assert 0 < t_stop[0] < 30.0
+    assert 0 < t_stop[0] < 3000.0
     assert round(t_stop[0] / 1e-3) % L.STOP_POLL_STEPS == 0
 
 
@@ -161,6 +162,7 @@ def test_one_bad_job_gets_its_row_and_never_aborts_the_sweep(tmp_path):
 LONG = [
     "controller.beta=0.3,0.5,0.7,0.9",
     "T=60",
+    "memory=full",
     "output=summary",
     "hydra.launcher.chunk_size=1",
     "hydra.launcher.threads=1",
