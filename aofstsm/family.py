@@ -29,6 +29,13 @@ Controller contract (``family = "controller"``), per joint i of n:
   h)``: ``@njit(inline="always")``; returns ``(tau_i, s_i)`` and advances ``state`` by one
   sample (explicit Euler, SPEC §2). ``d_int[j n + i]`` and ``d_der[j n + i]`` are
   D^{β−1} x and D^β x of memory input j; ``tau_prev`` is the torque of the previous sample.
+- ``MODEL`` (optional, default False): ``True`` makes the member model-based. The loop then
+  evaluates the plant member's ``terms`` at the estimate (q̂, q̂̇) once per step, before the
+  controller, and reads ``step``'s first return as the joint's outer-loop acceleration v_i; the
+  torque is τ = M(q̂) v + b(q̂, q̂̇), with b the terms' bias C q̇ + G + d (so the disturbance
+  term is in the model; ``tau_prev`` is still the previous torque). Only kernels that hold such
+  a member evaluate the terms (:mod:`aofstsm.kernels.codegen`'s ``model`` blocks); the model
+  is the run's own plant row (a perfect model). Example: ``controllers/computed_torque.py``.
 
 Trajectory contract (``family = "trajectory"``):
 

@@ -194,7 +194,8 @@ def test_sweep_grammar_glob_range_and_yaml_params(tmp_path):
         "output=summary",
     )
     df = load(tmp_path / "g")
-    kinds = ("aofstsm", "boundary_layer", "fonftsm", "ofstsm", "sta")  # conf/controller/*.yaml
+    # conf/controller/*.yaml
+    kinds = ("aofstsm", "boundary_layer", "computed_torque", "fonftsm", "ofstsm", "sta")
     assert sorted(zip(df["controller.kind"], df["controller.beta"], strict=True)) == [
         (kind, beta) for kind in kinds for beta in (0.2, 0.45)
     ]

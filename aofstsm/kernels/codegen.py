@@ -69,13 +69,15 @@ def kernel_dir() -> pathlib.Path:
     return pathlib.Path(base) / "aofstsm" / "kernels"
 
 
-def _block(text: str, name: str, lines: list[str]) -> str:
+def _block(text: str, name: str, lines: list[str], optional: bool = False) -> str:
+    """Replace the template block ``name`` by ``lines`` (``pass`` if none, or nothing at all
+    for an ``optional`` block: the ``model`` blocks leave other kernels' source as it was)."""
     pattern = re.compile(rf"^( *)# <{name}>\n.*?^ *# </{name}>\n", re.M | re.S)
     match = pattern.search(text)
     if match is None:
         raise RuntimeError(f"template block <{name}> not found")
     indent = match.group(1)
-    body = "".join(f"{indent}{line}\n" for line in (lines or ["pass"]))
+    body = "".join(f"{indent}{line}\n" for line in (lines or ([] if optional else ["pass"])))
     return text[: match.start()] + body + text[match.end() :]
 
 
@@ -187,7 +189,43 @@ def source(members: Members) -> str:
             record += [f"if ckind == {j}:", *rec]
     text = _block(text, "memory inputs", inputs)
     text = _block(text, "record state", record)
+    buffers, terms, torque = _model_blocks(ctrls)
+    text = _block(text, "model buffers", buffers, optional=True)
+    text = _block(text, "model terms", terms, optional=True)
+    text = _block(text, "model torque", torque, optional=True)
     return text
+
+
+def _model_blocks(ctrls):
+    """The ``model`` blocks: empty unless a controller of the set declares ``MODEL = True``.
+
+    For such a member the plant's terms are evaluated at the estimate (q̂, q̂̇) once per step,
+    its ``step`` gives the outer-loop v_i (written into ``tau`` by the controller loop, after
+    ``tau_prev`` was read) and τ = M(q̂) v + bias(q̂, q̂̇) replaces it (family.py's contract).
+    """
+    kinds = [j for j, c in enumerate(ctrls) if getattr(c, "MODEL", False)]
+    if not kinds:
+        return [], [], []
+    when = "if " + " or ".join(f"ckind == {j}" for j in kinds) + ":"
+    buffers = [
+        "model_M = np.empty((n, n))",
+        "model_bias = np.empty(n)",
+        "model_v = np.empty(n)",
+    ]
+    terms = [when, "    plant_terms(p, q_hat, qdot_hat, model_M, model_bias, work)"]
+    torque = [
+        when,
+        "    for i in range(n):",
+        "        model_v[i] = tau[i]",
+        "    for i in range(n):",
+        "        tau_i = model_bias[i]",
+        "        for col in range(n):",
+        "            tau_i += model_M[i, col] * model_v[col]",
+        "        tau[i] = tau_i",
+        "        if not math.isfinite(tau_i):",
+        "            finite = False",
+    ]
+    return buffers, terms, torque
 
 
 def _files(members: Members) -> list[pathlib.Path]:

@@ -15,7 +15,10 @@ Per step k (t_k = k h), from the sample taken at the start of the step:
 2. estimate q̂, q̂̇, q̂̈ (the observer member: SF, or the differentiator, SPEC §4);
 3. q_d, q̇_d, q̈_d (the trajectory member), the memory inputs x = sig(e)^p (SPEC §5);
 4. fractional memory: D^{β−1} x_k and D^β x_k of every input (SPEC §5);
-5. controller member: torque and its state's Euler update (SPEC §6);
+5. controller member: torque and its state's Euler update (SPEC §6); a member that declares
+   ``MODEL = True`` gives the outer-loop acceleration v instead, and the loop forms
+   τ = M(q̂) v + C q̂̇ + G + d from the plant member's ``terms`` at (q̂, q̂̇) (the ``model``
+   blocks, generated only into kernels that hold such a member);
 6. metrics and time series from the true state;
 7. the observer advances with y_k; the plant advances by RK4 with τ held (SPEC §2);
 8. divergence check: non-finite state or |q| > bound stops the run and flags it;
@@ -233,6 +236,9 @@ def simulate_run(
     vs = np.empty(n)
     M = np.empty((n, n))
     work = np.empty(plant_work_length(n))
+    # <model buffers>
+    # (a kernel with a MODEL controller allocates model_M, model_bias, model_v here)
+    # </model buffers>
     acc = np.empty((n, metrics.N_ACC))
     metrics.reset(acc)
     rng = seed_state(run_ints[r, L.I_SEED])
@@ -290,7 +296,10 @@ def simulate_run(
             d_int,
             d_der,
         )
-        # 5. Controller.
+        # 5. Controller (a MODEL controller's step gives v; τ = M(q̂) v + bias(q̂, q̂̇) below).
+        # <model terms>
+        # (a kernel with a MODEL controller: plant_terms(p, q_hat, qdot_hat, model_M, …) here)
+        # </model terms>
         finite = True
         for i in range(n):
             e = q_hat[i] - qd[i]
@@ -316,6 +325,9 @@ def simulate_run(
             s[i] = s_i
             if not math.isfinite(tau_i):
                 finite = False
+        # <model torque>
+        # (a kernel with a MODEL controller: τ = model_M v + model_bias here)
+        # </model torque>
         # 6. Metrics and time series, on the true state.
         for i in range(n):
             e_true[i] = q[i] - qd[i]

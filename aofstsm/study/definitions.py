@@ -18,6 +18,7 @@ _PRETTY_VALUES = {
     ("controller", "fonftsm"): "FONFTSM",
     ("controller", "sta"): "STA",
     ("controller", "boundary_layer"): "boundary-layer SMC",
+    ("controller", "computed_torque"): "computed-torque PD",
     ("observer", "state"): "SF",
     ("observer", "output"): "OF",
     ("noise", "none"): "no noise",

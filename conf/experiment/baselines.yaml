@@ -1,7 +1,8 @@
 # @package _global_
 # The proposed method against the baselines researchers compare with (built-in members):
-# conventional integer-order super-twisting (sta), boundary-layer SMC and FONFTSM, SF, no noise,
-# with N = diag(0.5, 5) so that joint 2 is not starved of gain (README table).
+# conventional integer-order super-twisting (sta), boundary-layer SMC, computed-torque PD (the
+# model-based upper bound: a perfect model) and FONFTSM, SF, no noise, with N = diag(0.5, 5) so
+# that joint 2 is not starved of gain (README table).
 #   aofstsm experiment=baselines
 defaults:
   - override /noise: none
@@ -14,4 +15,4 @@ study:
 hydra:
   sweeper:
     params:
-      controller: aofstsm,sta,boundary_layer,fonftsm
+      controller: aofstsm,sta,boundary_layer,computed_torque,fonftsm
