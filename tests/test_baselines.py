@@ -157,9 +157,22 @@ def test_computed_torque_with_a_perfect_model_decays_like_the_pd():
     np.testing.assert_allclose(deviation[1e-3] / deviation[5e-4], 2.0, rtol=0.1)
 
 
+def test_computed_torque_in_a_kernel_with_model_free_members():
+    # One kernel holds both: the model terms run for the MODEL member only.
+    configs = [
+        _computed_torque(T=0.3),
+        RunConfig().replace(**{**TUNED, "T": 0.3, "controller.kind": "sta"}),
+    ]
+    batch = aofstsm.simulate_batch(configs)
+    for config, together in zip(configs, batch, strict=True):
+        alone = aofstsm.simulate(config)
+        np.testing.assert_array_equal(together.timeseries, alone.timeseries)
+
+
 def test_computed_torque_is_in_the_baselines_study_and_checks_its_gains():
     with pytest.raises(aofstsm.ConfigError, match=r"controller.params.kd = -1.0"):
         aofstsm.validate(_computed_torque(**{"controller.params": {"kd": -1.0}}))
-    from aofstsm.study.definitions import _PRETTY_VALUES
+    from aofstsm.study import expand_study
 
-    assert _PRETTY_VALUES[("controller", "computed_torque")] == "computed-torque PD"
+    labels = [r.label for r in expand_study("baselines", ["T=1.2"])]
+    assert labels == ["AOFSTSM", "STA", "boundary-layer SMC", "computed-torque PD", "FONFTSM"]
