@@ -158,7 +158,8 @@ def test_one_bad_job_gets_its_row_and_never_aborts_the_sweep(tmp_path):
 # Interrupts: SIGINT / SIGTERM on a real sweep, then resume
 # --------------------------------------------------------------------------------------------
 
-# Four 3-s runs (full memory, T = 60 s), one per kernel call, on one thread.
+# Four 3-s runs (full memory, T = 60 s), one per kernel call, on one thread; LONG[:4] is the
+# grid itself (without the launcher options).
 LONG = [
     "controller.beta=0.3,0.5,0.7,0.9",
     "T=60",
@@ -207,7 +208,7 @@ def test_sigterm_and_a_second_writer_is_refused(tmp_path):
         wait_for(proc, b"1/4 runs")
         multirun_yaml = (tmp_path / "multirun.yaml").read_text()
         # A second sweep into the live directory (the resume that used to delete its files).
-        second = cli("-m", *LONG[:3], "resume=true", f"hydra.sweep.dir={tmp_path}")
+        second = cli("-m", *LONG[:4], "resume=true", f"hydra.sweep.dir={tmp_path}")
         assert proc.poll() is None
         proc.send_signal(signal.SIGTERM)
         out, err = proc.communicate(timeout=120)
@@ -228,8 +229,9 @@ def test_sigterm_and_a_second_writer_is_refused(tmp_path):
 
 
 def test_sigint_under_the_basic_launcher_records_the_run_as_interrupted(tmp_path):
-    args = ["-m", "hydra/launcher=basic", *LONG[:3], f"hydra.sweep.dir={tmp_path}"]
+    args = ["-m", "hydra/launcher=basic", *LONG[:4], f"hydra.sweep.dir={tmp_path}"]
     args[2] = "controller.beta=0.3,0.5"
+    args[3] = "T=120"  # about 4x the 3 s of T = 60: still running 2 s after it started
     proc = start(*args)
     try:
         wait_for(proc, b"#1 : controller.beta=0.5", stream="stdout")
@@ -242,7 +244,7 @@ def test_sigint_under_the_basic_launcher_records_the_run_as_interrupted(tmp_path
     assert proc.returncode == 130, err.decode()
     assert f"stopped by SIGINT; the run is recorded as interrupted in {tmp_path}" in err.decode()
     df = load(tmp_path).set_index("job")
-    assert list(df["status"]) == ["ok", "interrupted"] and 0 < df.loc[1, "t_stop"] < 60.0
+    assert list(df["status"]) == ["ok", "interrupted"] and 0 < df.loc[1, "t_stop"] < 120.0
     proc = cli(*args, "resume=true")
     assert proc.returncode == 0, proc.stderr
     raw = pd.read_parquet(tmp_path / "summary")

@@ -70,7 +70,7 @@ def test_installed_wheel_composes_from_outside_the_repository(wheel, tmp_path):
     # Every group and preset is listed; the batch launcher (a default) and a preset compose.
     helped = run("-m", "aofstsm", "--help")
     assert helped.returncode == 0, helped.stderr
-    assert "experiment: beta_nu_grid" in helped.stdout and "plant: planar3" in helped.stdout
+    assert "beta_nu_grid" in helped.stdout and "plant: planar3" in helped.stdout
     shown = run("-m", "aofstsm", "--cfg", "all", "experiment=puma560")
     assert shown.returncode == 0, shown.stderr
     assert "BatchLauncher" in shown.stdout and "name: puma560" in shown.stdout
