@@ -3,6 +3,10 @@
 Public API: :func:`simulate`, :func:`simulate_batch`, :func:`tune` (gain tuning), the typed
 :class:`RunConfig` tree, and array-level helpers for the parts (GL operators, the differentiator,
 the plant's terms).
+
+Docstrings cite the project's model document, ``docs/model.md``, as "docs/model.md §N" or, for
+short, "model §N" (its sections: plant, time stepping, noise, differentiator, fractional
+memory, controllers, parameters, metrics, the paper's claims, n-joint arms, departures).
 """
 
 from aofstsm import arm_checks as _arm_checks  # noqa: F401 - registers M(q0) validation

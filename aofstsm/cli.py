@@ -2,7 +2,7 @@
 
 The work function :func:`run_job` is separate from the thin ``@hydra.main`` so tests call it
 directly. Every key is typed by the structured schema :mod:`aofstsm.schema` (an unknown key or a
-wrong type fails while Hydra composes, exit status 1, key named); ranges and options (SPEC §7)
+wrong type fails while Hydra composes, exit status 1, key named); ranges and options (model §7)
 are checked right after composition (exit status 2, key named), before anything compiles.
 
 A single run writes ``summary/`` and ``timeseries/`` Parquet (:mod:`aofstsm.dataset`) in its run

@@ -1,10 +1,10 @@
-"""Typed, validated run configuration (SPEC §7).
+"""Typed, validated run configuration (docs/model.md §7).
 
 A run is described by :class:`RunConfig`, a tree of frozen dataclasses whose defaults are the
-paper's settings (Sect. 5.1) with SPEC's corrections. :func:`validate` checks every field's type
-and range and raises :class:`ConfigError` naming the field, its value and what is allowed; the
-engine calls it before anything is compiled. :func:`from_dict` builds a config from nested
-mappings (YAML, Hydra) and refuses unknown keys.
+paper's settings (Sect. 5.1) with the corrections of docs/model.md. :func:`validate` checks
+every field's type and range and raises :class:`ConfigError` naming the field, its value and
+what is allowed; the engine calls it before anything is compiled. :func:`from_dict` builds a
+config from nested mappings (YAML, Hydra) and refuses unknown keys.
 
 Per-joint gains accept a scalar (broadcast to every joint) or a list with one value per joint;
 the number of joints comes from the plant (2 for ``two_link``, one per link for ``serial``).
@@ -78,7 +78,7 @@ class LinkConfig:
 
 @dataclass(frozen=True)
 class PlantConfig:
-    """The manipulator (SPEC §1, paper Table 1; serial arms: issue 6).
+    """The manipulator (docs/model.md §1, paper Table 1; serial arms: issue 6).
 
     ``kind = "two_link"`` uses m1 … disturbance_scale (the closed form); ``kind = "serial"`` uses
     ``convention``, ``links``, ``gravity_vector``, ``coulomb_velocity`` and the per-joint
@@ -93,7 +93,7 @@ class PlantConfig:
     l1: float = 1.0
     l2: float = 0.85
     g: float = 9.81
-    #: "textbook" (SPEC default, conserves energy) or "as_printed" (paper's cos q2 in G1).
+    #: "textbook" (the default, model §1; conserves energy) or "as_printed" (paper's cos q2 in G1).
     gravity: str = "textbook"
     #: Multiplies the paper's disturbance d (1 = paper, 0 = none).
     disturbance_scale: float = 1.0
@@ -113,9 +113,9 @@ class PlantConfig:
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    """Desired trajectory (SPEC §1; n joints: issue 6, layouts in :mod:`aofstsm.trajectories`).
+    """Desired trajectory (model §1; n joints: issue 6, layouts in :mod:`aofstsm.trajectories`).
 
-    ``paper``: the 2-joint q_d of SPEC §1. ``sines``: q_d,i = offset_i + Σ_k A_ik sin(ω_ik t +
+    ``paper``: the 2-joint q_d of model §1. ``sines``: q_d,i = offset_i + Σ_k A_ik sin(ω_ik t +
     φ_ik); ``amplitude``, ``frequency`` [rad/s] and ``phase`` [rad] are each a number (every joint,
     one term), a list of n numbers (one term per joint) or a list of n lists (terms per joint).
     ``min_jerk``: from ``start`` to ``goal`` over [t_start, t_start + duration].
@@ -136,7 +136,7 @@ class TrajectoryConfig:
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """AOFSTSM / OFSTSM gains (SPEC §6–§7, paper Sect. 5.1)."""
+    """AOFSTSM / OFSTSM gains (docs/model.md §6–§7, paper Sect. 5.1)."""
 
     kind: str = "aofstsm"
     beta: float = 0.99
@@ -145,13 +145,13 @@ class ControllerConfig:
     k2_bar: PerJoint = 60.0
     k1: PerJoint = 20.0
     k2: PerJoint = 10.0
-    #: τ = N u (SPEC §6). Paper: diag(0.1, 0.1).
+    #: τ = N u (docs/model.md §6). Paper: diag(0.1, 0.1).
     N: PerJoint = 0.1
     zeta: float = 2.0
     gamma: float = 0.01
     #: ς̂(0) for AOFSTSM, or the fixed bound ς for OFSTSM; 3 values, or n rows of 3.
     sigma_hat0: Sequence = (2.0, 2.0, 2.0)
-    #: FONFTSM only (a reconstruction, SPEC §6): exponent γ1 > 1 of its first surface term.
+    #: FONFTSM only (a reconstruction, docs/model.md §6): exponent γ1 > 1 of its first surface term.
     gamma1: float = 1.5
     #: FONFTSM only: exponent 0 < γ2 < 1 of its second term; None = ν ("same as proposed").
     gamma2: float | None = None
@@ -172,7 +172,7 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class ObserverConfig:
-    """Feedback mode and the robust exact differentiator (SPEC §4)."""
+    """Feedback mode and the robust exact differentiator (docs/model.md §4)."""
 
     #: "state" (measured q, true q̇) or "output" (differentiator estimates).
     feedback: str = "state"
@@ -184,14 +184,14 @@ class ObserverConfig:
 
 @dataclass(frozen=True)
 class MemoryConfig:
-    """Grünwald–Letnikov memory (SPEC §5)."""
+    """Grünwald–Letnikov memory (docs/model.md §5)."""
 
     #: "soe" (the default: O(1) per step, within 4e-11 of the direct full GL sum, see
     #: :mod:`aofstsm.fractional.soe`), "full" (the direct sum, the reference) or "window".
     kind: str = "soe"
     #: Ring-buffer length L for kind "window" (m = L − 1).
     window_length: int = 1000
-    #: "riemann_liouville" (SPEC default) or "caputo" (subtract x(0) first).
+    #: "riemann_liouville" (the default, docs/model.md §5) or "caputo" (subtract x(0) first).
     definition: str = "riemann_liouville"
     #: Exact GL weights K for kind "soe" (docs/model.md §5).
     soe_exact: int = 32
@@ -202,7 +202,7 @@ class MemoryConfig:
 
 @dataclass(frozen=True)
 class NoiseConfig:
-    """Band-limited white measurement noise on q (SPEC §3). Power 0 turns it off."""
+    """Band-limited white measurement noise on q (docs/model.md §3). Power 0 turns it off."""
 
     power: float = 0.0
     sample_time: float = 1.0e-3
@@ -421,7 +421,7 @@ def to_dict(config) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# Validation (SPEC §7)
+# Validation (docs/model.md §7)
 # --------------------------------------------------------------------------------------------
 
 
@@ -529,7 +529,7 @@ def _member_params(family_name, member, group, n):
 
 
 def validate(config: RunConfig) -> RunConfig:
-    """Check every field of ``config`` (types, ranges, options; SPEC §7). Returns it unchanged.
+    """Check every field of ``config`` (types, ranges, options; model §7). Returns it unchanged.
 
     Raises
     ------

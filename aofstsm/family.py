@@ -22,12 +22,12 @@ Controller contract (``family = "controller"``), per joint i of n:
   time-series signals (``eta``, ``sigma_hat_0`` … ``sigma_hat_2``, ``tde``, ``k2_hat``) are
   recorded; other signals of that list are recorded as 0.
 - ``MEMORY``: tuple of parameter names, one per fractional-memory input: input j of joint i is
-  x = sig(e)^{p[name_j]} (SPEC §5 memory, order ``controller.beta``). ``()``: no memory.
+  x = sig(e)^{p[name_j]} (docs/model.md §5 memory, order ``controller.beta``). ``()``: no memory.
 - ``init(p, state)``: ``@njit``; writes the initial state (``state``: (len(STATE),)) from the
   joint's parameter row ``p``.
 - ``step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev,
   h)``: ``@njit(inline="always")``; returns ``(tau_i, s_i)`` and advances ``state`` by one
-  sample (explicit Euler, SPEC §2). ``d_int[j n + i]`` and ``d_der[j n + i]`` are
+  sample (explicit Euler, docs/model.md §2). ``d_int[j n + i]`` and ``d_der[j n + i]`` are
   D^{β−1} x and D^β x of memory input j; ``tau_prev`` is the torque of the previous sample.
 - ``MODEL`` (optional, default False): ``True`` makes the member model-based. The loop then
   evaluates the plant member's ``terms`` at the estimate (q̂, q̂̇) once per step, before the

@@ -1,4 +1,4 @@
-"""Run metrics accumulated inside the step loop (SPEC §8).
+"""Run metrics accumulated inside the step loop (docs/model.md §8).
 
 Per joint, over the samples t_k = k h of the run (true tracking error e = q − q_d):
 

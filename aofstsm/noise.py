@@ -1,4 +1,4 @@
-"""Measurement noise (SPEC §3): Simulink's band-limited white noise, seeded per run.
+"""Measurement noise (docs/model.md §3): Simulink's band-limited white noise, seeded per run.
 
 Power P at sample time Ts is, per sample, independent N(0, σ²) with σ = sqrt(P / Ts), held over
 the sample and independent per joint. The generator is SplitMix64 (Steele, Lea & Flood 2014)

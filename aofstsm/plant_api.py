@@ -1,4 +1,4 @@
-"""Array-level plant helpers: M(q), C(q, q̇) q̇, G(q) for a :class:`PlantConfig` (SPEC §1).
+"""Array-level plant helpers: M(q), C(q, q̇) q̇, G(q) for a :class:`PlantConfig` (docs/model.md §1).
 
 Both plant kinds: the 2-DOF closed form (``two_link``) and serial DH arms (``serial``, issue 6;
 friction and disturbance are not part of these three terms).

@@ -30,7 +30,7 @@ class Result:
         Time the run ended: T, the time divergence was detected or the run was interrupted
         (NaN for a run that never started).
     metrics : ndarray, shape (n_joints, N_METRICS)
-        Per-joint metrics, columns :data:`aofstsm.metrics.METRIC_NAMES` (SPEC §8).
+        Per-joint metrics, columns :data:`aofstsm.metrics.METRIC_NAMES` (docs/model.md §8).
     t : ndarray, shape (n_records,), or None
         Sample times of the time series (None when time series are off).
     timeseries : ndarray, shape (n_records, n_joints, N_SIGNALS), or None

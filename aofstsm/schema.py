@@ -3,7 +3,7 @@
 Registered in Hydra's ConfigStore as ``aofstsm_schema`` and listed first in ``conf/config.yaml``'s
 defaults, so every group file and every override is type-checked while Hydra composes: an unknown
 key (``controller.betta=0.5``) or a wrong type (``controller.beta=abc``, ``seed=1.5``) fails at
-composition with the key named. Ranges and options (SPEC §7) are checked by
+composition with the key named. Ranges and options (docs/model.md §7) are checked by
 :func:`aofstsm.config.validate` right after composition, before anything compiles.
 
 The schema is derived field by field from the dataclasses, so a field added to ``config.py`` is

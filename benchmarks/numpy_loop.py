@@ -1,4 +1,4 @@
-"""The baseline: the same closed loop as a plain NumPy step loop (SPEC §1–§6).
+"""The baseline: the same closed loop as a plain NumPy step loop (docs/model.md §1–§6).
 
 This is the code a user translating the paper's MATLAB/Simulink model would write: one Python
 iteration per step, NumPy arrays over the joints, ``np.linalg.solve`` for M(q) q̈ = τ − C q̇ − G − d,
@@ -159,7 +159,7 @@ def simulate_numpy(config: cfg.RunConfig) -> dict:
         e = q_hat - qd
         edot = qdot_hat - qd_dot
         x = np.sign(e) * np.abs(e) ** nu
-        # Fractional memory: D^{β−1} x_k and D^β x_k (SPEC §5).
+        # Fractional memory: D^{β−1} x_k and D^β x_k (docs/model.md §5).
         if kind == "full":
             history[k] = x
             d_int = scale_int * (w_int[: k + 1] @ history[k::-1])
@@ -179,7 +179,7 @@ def simulate_numpy(config: cfg.RunConfig) -> dict:
             d_int = scale_int * (w_int[: m + 1] @ recent + b @ U)
             d_der = (d_int - prev_int) / h
         prev_int = d_int
-        # Controller (SPEC §6).
+        # Controller (docs/model.md §6).
         s = edot + k1_bar * d_int + k2_bar * e
         xi1, xi2 = np.abs(q_hat), qdot_hat**2
         u = (
@@ -205,7 +205,7 @@ def simulate_numpy(config: cfg.RunConfig) -> dict:
         if not np.all(np.isfinite(tau)):
             status = "diverged"
             break
-        # Differentiator, then RK4 with τ held (SPEC §2, §4).
+        # Differentiator, then RK4 with τ held (docs/model.md §2, §4).
         if output_feedback:
             v0 = -c0 * np.sign(z[:, 0] - y) * np.abs(z[:, 0] - y) ** (2.0 / 3.0) + z[:, 1]
             v1 = -c1 * np.sign(z[:, 1] - v0) * np.abs(z[:, 1] - v0) ** 0.5 + z[:, 2]

@@ -1,5 +1,5 @@
 # aofstsm default job: the paper's state-feedback AOFSTSM run (Sect. 5.1, beta = 0.99),
-# with SPEC's corrections (textbook gravity, tau = N u). Each group's file says where it
+# with the corrections of docs/model.md (textbook gravity, tau = N u). Each group's file says where it
 # departs from the printed paper. Every key is typed by the schema `aofstsm_schema`
 # (generated from aofstsm/config.py); ranges are checked right after composition.
 defaults:

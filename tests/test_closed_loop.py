@@ -14,7 +14,7 @@ RMSE_AFTER = METRIC_NAMES.index("rmse_after")
 
 
 def test_paper_sf_run_matches_independent_prototype(compiled):
-    # SPEC §7 (independent prototype, textbook gravity, full memory): RMS error after 1 s
+    # docs/model.md §7 (independent prototype, textbook gravity, full memory): RMS error after 1 s
     # ≈ 3.4e-3 rad on joint 1 and ≈ 0.28 rad on joint 2 (N = 0.1 starves joint 2).
     r = aofstsm.simulate(RunConfig(output=NO_SERIES))
     assert r.status == "ok" and r.t_stop == pytest.approx(10.0)
@@ -24,7 +24,7 @@ def test_paper_sf_run_matches_independent_prototype(compiled):
 
 
 def test_well_tuned_config_tracks_tightly(compiled):
-    # SPEC §7: N = diag(0.5, 5) tracks to ≈ 4e-6 / 6e-4 rad in SF. Bound stated: < 1e-3 rad.
+    # model §7: N = diag(0.5, 5) tracks to ≈ 4e-6 / 6e-4 rad in SF. Bound stated: < 1e-3 rad.
     r = aofstsm.simulate(RunConfig(output=NO_SERIES), **{"controller.N": (0.5, 5.0)})
     assert r.status == "ok"
     assert r.metric("rmse_after", 1) < 1e-5

@@ -1,4 +1,4 @@
-"""Bad input is refused before any work, naming the field, the value and the rule (SPEC §7)."""
+"""Bad input is refused before any work, naming the field, the value and the rule (model §7)."""
 
 import dataclasses
 import subprocess

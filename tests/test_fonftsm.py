@@ -1,4 +1,4 @@
-"""FONFTSM (SPEC §6 reconstruction): the time-delay estimate and the controller's wiring."""
+"""FONFTSM (model §6 reconstruction): the time-delay estimate and the controller's wiring."""
 
 import numpy as np
 import pytest

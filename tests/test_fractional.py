@@ -1,4 +1,4 @@
-"""GL operators against closed forms (SPEC §5)."""
+"""GL operators against closed forms (docs/model.md §5)."""
 
 import math
 
@@ -106,7 +106,7 @@ def test_step_memory_matches_array_operator(kind):
 
 @pytest.mark.parametrize("alpha, documented", [(-0.5, 0.68), (-0.9, 0.87)])
 def test_window_error_on_constant_is_as_documented(alpha, documented):
-    # SPEC §5: constant signal, t = 10 s, L = 1000, h = 1e-3.
+    # docs/model.md §5: constant signal, t = 10 s, L = 1000, h = 1e-3.
     h, n = 1e-3, 10001
     x = np.ones(n)
     full = gl_operator(x, alpha, h)[-1]

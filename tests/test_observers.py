@@ -1,4 +1,4 @@
-"""Robust exact differentiator against Levant's accuracy bounds (SPEC §4).
+"""Robust exact differentiator against Levant's accuracy bounds (docs/model.md §4).
 
 Levant (2003): with sampling step τ and a signal whose |f'''| ≤ L, after the transient
 |z_i − f^{(i)}| ≤ μ_i L τ^{3−i}; with measurement noise bounded by ε,

@@ -1,4 +1,4 @@
-"""The closed-form 2-DOF plant against physics (SPEC §1)."""
+"""The closed-form 2-DOF plant against physics (docs/model.md §1)."""
 
 import numpy as np
 import pytest

@@ -34,7 +34,7 @@ def test_outputs_start_not_run_and_a_set_flag_leaves_every_run_not_run(compiled)
 
 def test_stop_flag_interrupts_a_run_from_another_thread(compiled):
     # Full memory over 1e6 steps is O(n²) work (hours): only the stop flag can end it.
-    config = RunConfig(T=1000.0, output=NO_SERIES)
+    config = RunConfig(T=1000.0, output=NO_SERIES).replace(**{"memory.kind": "full"})
     ensure_compiled(config)
     args = kernel_args([config])
     flag = np.zeros(1, dtype=np.int64)

@@ -1,7 +1,7 @@
 """Controllers: one member module per controller (contract: :mod:`aofstsm.family`).
 
 Built-in: ``aofstsm`` (the proposed method), ``ofstsm`` (model-based, fixed ς) and ``fonftsm``
-(the comparison controller, a reconstruction); SPEC §6.
+(the comparison controller, a reconstruction); docs/model.md §6.
 """
 
 from aofstsm.controllers.aofstsm import sig, sliding_surface

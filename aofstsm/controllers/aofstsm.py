@@ -1,4 +1,4 @@
-"""AOFSTSM, the proposed adaptive fractional-order super-twisting controller (SPEC §6; paper eqs.
+"""AOFSTSM, the proposed adaptive fractional-order super-twisting controller (model §6; paper eqs.
 12, 16–18, 30, 31, 34). A member of the controller family (contract: :mod:`aofstsm.family`).
 
 Per joint i, with e = q̂ − q_d, ė = q̂̇ − q̇_d, x = sig(e)^ν and the fractional terms
@@ -8,10 +8,10 @@ Per joint i, with e = q̂ − q_d, ė = q̂̇ − q̇_d, x = sig(e)^ν and the f
     Ξ   = [1, |q̂_i|, q̂̇_i²]                                       (Assumption 1)
     u   = q̈_d − k̄1 D − k̄2 ė + Ξᵀ ς̂_i − k1 sig(s)^{1/2} + η         (eqs. 17/31 + 18)
     η̇   = −k2 sign(s)                                              (eq. 18, integral form)
-    τ_i = N_i u                                                    (SPEC §6: eq. 8 makes τ = N u)
+    τ_i = N_i u                                                    (model §6: eq. 8 makes τ = N u)
     ς̂̇_i = 0 if |s| ≤ ζ else −γ Ξ ½[(4k2 + k1²) sign(s) − k1 η / |s|^{1/2}]   (eq. 34)
 
-η and ς̂ advance by explicit Euler from the sample at the start of the step (SPEC §2). OFSTSM
+η and ς̂ advance by explicit Euler from the sample at the start of the step (model §2). OFSTSM
 (:mod:`aofstsm.controllers.ofstsm`) is the same law with ς̂ held at the known bound ς.
 """
 
@@ -28,7 +28,7 @@ PARAMS = (
     Param("k2_bar", 60.0, low=0.0, doc="k̄2, weight of e in s (eq. 12)"),
     Param("k1", 20.0, low=0.0, doc="k1, super-twisting gain of sig(s)^{1/2} (eq. 18)"),
     Param("k2", 10.0, low=0.0, doc="k2, super-twisting integral gain (eq. 18)"),
-    Param("N", 0.1, low=0.0, doc="τ = N u (SPEC §6)"),
+    Param("N", 0.1, low=0.0, doc="τ = N u (docs/model.md §6)"),
     Param("sigma_hat0", (2.0, 2.0, 2.0), low=0.0, low_open=False, size=3,
           doc="ς̂(0) (AOFSTSM) or the fixed bound ς (OFSTSM)"),
     Param("nu", 0.8, low=0.0, high=1.0, per_joint=False, doc="ν, exponent of x = sig(e)^ν"),

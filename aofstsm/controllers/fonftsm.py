@@ -1,8 +1,8 @@
-"""FONFTSM, the paper's comparison controller: a reconstruction (SPEC §6). A member of the
+"""FONFTSM, the paper's comparison controller: a reconstruction (docs/model.md §6). A member of the
 controller family (contract: :mod:`aofstsm.family`).
 
-The paper names "FONFTSM (Ahmed et al. 2018b)" but prints none of it. This is SPEC's best public
-reconstruction, after Ahmed, Wang & Tian (J. Vibration and Control, 2018): a model-free,
+The paper names "FONFTSM (Ahmed et al. 2018b)" but prints none of it. This is the best public
+reconstruction (model §6), after Ahmed, Wang & Tian (J. Vibration and Control, 2018): a model-free,
 time-delay-estimation (TDE) fractional-order nonsingular fast terminal sliding mode controller.
 Per joint i, with γ1 > 1 > γ2 > 0::
 
@@ -17,7 +17,7 @@ K̂2(0) = k2; γ2 = ν and μ = γ unless set (``controller.gamma2``, ``controll
 
 NOTE: q̈(t−h) is the acceleration produced under τ(t−h): in state feedback the backward
 difference of the measured velocity over the last step, (q̇_k − q̇_{k−1}) / h; in output feedback
-the differentiator's z2 at t_k. K̂2 advances by explicit Euler (SPEC §2).
+the differentiator's z2 at t_k. K̂2 advances by explicit Euler (docs/model.md §2).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """OFSTSM: the super-twisting law of :mod:`aofstsm.controllers.aofstsm` with ς̂ held at the
-known bound ς (paper Sect. 4.1, model-based; SPEC §6). A member of the controller family."""
+known bound ς (paper Sect. 4.1, model-based; model §6). A member of the controller family."""
 
 from __future__ import annotations
 

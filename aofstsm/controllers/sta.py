@@ -9,7 +9,7 @@ super-twisting reaching law, per joint::
     u   = q̈_d − k̄2 ė − k1 sig(s)^{1/2} + η,     η̇ = −k2 sign(s)
     τ_i = N_i u
 
-η advances by explicit Euler (SPEC §2). k̄2, k1, k2, N are the proposed method's fields.
+η advances by explicit Euler (docs/model.md §2). k̄2, k1, k2, N are the proposed method's fields.
 """
 
 from __future__ import annotations

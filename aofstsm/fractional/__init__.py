@@ -1,4 +1,4 @@
-"""Fractional memory: Grünwald–Letnikov operators (SPEC §5)."""
+"""Fractional memory: Grünwald–Letnikov operators (docs/model.md §5)."""
 
 from aofstsm.fractional.gl import (
     MEMORY_KINDS,

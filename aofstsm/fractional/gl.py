@@ -1,4 +1,4 @@
-"""Grünwald–Letnikov fractional operators (SPEC §5).
+"""Grünwald–Letnikov fractional operators (docs/model.md §5).
 
 ``D^α x(t_k) ≈ h^{-α} Σ_{j=0}^{m} w_j^{(α)} x_{k-j}`` with ``w_0 = 1``,
 ``w_j = w_{j-1} (1 − (α+1)/j)`` and zero samples before t = 0 (Riemann–Liouville; the Caputo
@@ -13,7 +13,7 @@ controller needs, ``D^{β−1} x_k`` and ``D^β x_k``. Memory kinds (``MEMORY_KI
 - ``window`` (m = min(k, L − 1), ring buffer of length L, as the paper's toolchain would do):
   a doubled ring buffer keeps the last L samples contiguous newest-first. NOTE: truncation error.
   For a constant signal the window drops the tail ``Σ_{j≥L} w_j``; at t = 10 s with L = 1000 the
-  relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (SPEC §5, checked in the tests with
+  relative error of D^{−0.5} is 68 % and of D^{−0.9} 87 % (model §5, checked in the tests with
   :func:`window_truncation_error`). D^β is summed with its own weights, since the identity does
   not hold for a truncated sum.
 - ``soe`` (the default; K exact weights plus M exponentials fitted to the tail j ≥ K,
@@ -46,7 +46,7 @@ FULL, WINDOW, SOE = 0, 1, 2
 
 @njit
 def gl_weights(alpha, n_weights):
-    """The first ``n_weights`` GL weights ``w_j^{(α)}`` (SPEC §5)."""
+    """The first ``n_weights`` GL weights ``w_j^{(α)}`` (docs/model.md §5)."""
     w = np.empty(n_weights)
     if n_weights == 0:
         return w
@@ -218,7 +218,7 @@ def _gl_series(x, w, scale, window_length):
 
 
 def gl_operator(x, alpha, h, window_length=None, caputo=False):
-    """GL fractional derivative (α > 0) or integral (α < 0) of a sampled signal (SPEC §5).
+    """GL fractional derivative (α > 0) or integral (α < 0) of a sampled signal (docs/model.md §5).
 
     Parameters
     ----------
@@ -256,7 +256,7 @@ def window_truncation_error(alpha, window_length, n_samples):
     """Relative error of a length-L window against full memory on a constant signal.
 
     For x ≡ 1, full memory gives ``Σ_{j<n} w_j`` and the window ``Σ_{j<L} w_j``; the relative
-    error is the dropped tail over the full sum (SPEC §5).
+    error is the dropped tail over the full sum (docs/model.md §5).
     """
     w = gl_weights(float(alpha), int(n_samples))
     full = w.sum()

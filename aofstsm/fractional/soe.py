@@ -1,4 +1,4 @@
-"""Sum-of-exponentials (SOE) fit of the Grünwald–Letnikov weight tail (SPEC §5).
+"""Sum-of-exponentials (SOE) fit of the Grünwald–Letnikov weight tail (docs/model.md §5).
 
 The memory kind ``soe`` keeps the first K GL weights exact and replaces the tail by M decaying
 exponentials in the lag d = j − K:
@@ -56,7 +56,7 @@ _LOG_LAGS = 600
 
 
 def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
-    """GL weights by the same recursion as :func:`aofstsm.fractional.gl.gl_weights` (SPEC §5).
+    """GL weights by the same recursion as :func:`aofstsm.fractional.gl.gl_weights` (model §5).
 
     ``np.cumprod`` multiplies in order, so the values are bit-identical to the jitted recursion.
     """

@@ -1,4 +1,4 @@
-"""Forward dynamics and the RK4 step with a plant-kind switch (SPEC §1–§2), for array-level use
+"""Forward dynamics and the RK4 step with a plant-kind switch (model §1–§2), for array-level use
 (``benchmarks/ndof.py``); the generated step loop (:mod:`aofstsm.kernels.loop_template`) calls
 its plant member directly and shares :func:`cholesky_solve`."""
 
@@ -64,7 +64,7 @@ def cholesky_solve(M, b):
 
 @njit(inline="always")
 def forward_dynamics(kind, p, q, qdot, tau, qddot, M, work):
-    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (SPEC §1, eq. 7)."""
+    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (docs/model.md §1, eq. 7)."""
     plant_terms(kind, p, q, qdot, M, qddot, work)
     for i in range(q.shape[0]):
         qddot[i] = tau[i] - qddot[i]

@@ -1,4 +1,4 @@
-"""The fused step loop and the ``prange`` batch driver (SPEC §2): the template of every kernel.
+"""The fused step loop and the ``prange`` batch driver (model §2): the template of every kernel.
 
 :mod:`aofstsm.kernels.codegen` writes one copy of this file per chosen member set (controller,
 observer, trajectory, plant, memory kind): it replaces the lines marked ``# member: FAMILY`` by
@@ -11,16 +11,16 @@ default members (a valid module that ``ruff`` checks; the engine never imports i
 
 Per step k (t_k = k h), from the sample taken at the start of the step:
 
-1. measure y_k = q_k + noise (noise redrawn every ``noise_hold`` steps, SPEC §3);
-2. estimate q̂, q̂̇, q̂̈ (the observer member: SF, or the differentiator, SPEC §4);
-3. q_d, q̇_d, q̈_d (the trajectory member), the memory inputs x = sig(e)^p (SPEC §5);
-4. fractional memory: D^{β−1} x_k and D^β x_k of every input (SPEC §5);
-5. controller member: torque and its state's Euler update (SPEC §6); a member that declares
+1. measure y_k = q_k + noise (noise redrawn every ``noise_hold`` steps, docs/model.md §3);
+2. estimate q̂, q̂̇, q̂̈ (the observer member: SF, or the differentiator, docs/model.md §4);
+3. q_d, q̇_d, q̈_d (the trajectory member), the memory inputs x = sig(e)^p (docs/model.md §5);
+4. fractional memory: D^{β−1} x_k and D^β x_k of every input (docs/model.md §5);
+5. controller member: torque and its state's Euler update (docs/model.md §6); a member that declares
    ``MODEL = True`` gives the outer-loop acceleration v instead, and the loop forms
    τ = M(q̂) v + C q̂̇ + G + d from the plant member's ``terms`` at (q̂, q̂̇) (the ``model``
    blocks, generated only into kernels that hold such a member);
 6. metrics and time series from the true state;
-7. the observer advances with y_k; the plant advances by RK4 with τ held (SPEC §2);
+7. the observer advances with y_k; the plant advances by RK4 with τ held (docs/model.md §2);
 8. divergence check: non-finite state or |q| > bound stops the run and flags it;
 
 and every ``STOP_POLL_STEPS`` steps the run reads ``stop_flag[0]``: when set it stops, flagged
@@ -110,7 +110,7 @@ def observer_advance(kind, p, state, y_i, h):
 
 @njit(inline="always")
 def forward_dynamics(p, q, qdot, tau, qddot, M, work):
-    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (SPEC §1, eq. 7)."""
+    """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (docs/model.md §1, eq. 7)."""
     plant_terms(p, q, qdot, M, qddot, work)
     for i in range(q.shape[0]):
         qddot[i] = tau[i] - qddot[i]

@@ -1,4 +1,4 @@
-"""Observers: Levant's robust exact differentiator for output feedback (SPEC §4)."""
+"""Observers: Levant's robust exact differentiator for output feedback (docs/model.md §4)."""
 
 from aofstsm.observers.red import DISCRETIZATIONS, LEVANT_LAMBDAS, differentiate, red_step
 

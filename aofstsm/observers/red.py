@@ -1,4 +1,4 @@
-"""Levant's robust exact differentiator of second order (SPEC §4, paper eq. 9, Levant 2003).
+"""Levant's robust exact differentiator of second order (model §4, paper eq. 9, Levant 2003).
 
 Per joint, with measurement y and Lipschitz constant L (a bound on |y'''|)::
 
@@ -7,7 +7,7 @@ Per joint, with measurement y and Lipschitz constant L (a bound on |y'''|)::
     v2 = −λ0 L sign(z2 − v1)
 
 Estimates: q̂ = z0, q̂̇ = z1, q̂̈ = z2. The paper's ``sign(z0 − s)`` and ``ż0`` in place of v0 are
-typos (SPEC §4). Discretizations (``DISCRETIZATIONS``), sampled at h with y held over the step:
+typos (model §4). Discretizations (``DISCRETIZATIONS``), sampled at h with y held over the step:
 
 - ``euler``: z_i ← z_i + h v_i (what a Simulink model with a fixed step does).
 - ``taylor`` (default): Livne & Levant (2014), "Proper discretization of homogeneous

@@ -1,4 +1,4 @@
-"""State feedback: the controller sees the measured q and the true q̇ (SPEC §4's SF case). A
+"""State feedback: the controller sees the measured q and the true q̇ (docs/model.md §4's SF case). A
 member of the observer family (contract: :mod:`aofstsm.family`).
 
 q̈ is estimated as the backward difference of the velocity over the last step, (q̇_k −

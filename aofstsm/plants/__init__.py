@@ -1,4 +1,4 @@
-"""Plants: the manipulator being controlled (SPEC §1).
+"""Plants: the manipulator being controlled (docs/model.md §1).
 
 The family's contract, written once. Every plant kind provides, for a float64 parameter row ``p``
 and joint vectors of length n:

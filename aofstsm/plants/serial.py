@@ -28,7 +28,7 @@ gyroscopic coupling is neglected, as in Corke's ``rne``), viscous friction ``B G
 Coulomb friction ``|G| T_c±`` (``T_c+`` for q̇ > 0, ``T_c−`` for q̇ < 0; smoothed as
 ``tanh(q̇ / v_c)`` when ``coulomb_velocity`` v_c > 0). Disturbance (default zero),
 ``d_i = scale · (c_i q̇_i + A_i sin(ω_i q_i))``: with c = (0.5, 1.3), A = (1, −1), ω = (3, 2)
-it is the paper's d of SPEC §1.
+it is the paper's d of docs/model.md §1.
 
 Parameter row layout (``p``), the one place it is written down
 (header, then one block of ``JOINT_BLOCK`` per joint starting at ``HEADER + JOINT_BLOCK * i``):

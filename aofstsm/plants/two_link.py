@@ -1,4 +1,4 @@
-"""The paper's 2-DOF manipulator in closed form (SPEC §1, paper eq. 41 and Table 1).
+"""The paper's 2-DOF manipulator in closed form (docs/model.md §1, paper eq. 41 and Table 1).
 
 All functions are jitted and see only a parameter row ``p`` (float64, layout below), the joint
 state and preallocated outputs. They are the reference plant: the serial-arm plant that follows
@@ -16,7 +16,7 @@ index  name                 meaning
 4      l1                   link 1 length [m]
 5      l2                   link 2 length [m]
 6      g                    gravity [m/s^2]
-7      gravity_as_printed   1.0: paper's ``cos q2`` in G1; 0.0: textbook ``cos q1`` (SPEC §1)
+7      gravity_as_printed   1.0: paper's ``cos q2`` in G1; 0.0: textbook ``cos q1`` (model §1)
 8      disturbance_scale    multiplies the paper's d (1.0 = paper, 0.0 = none)
 =====  ===================  ===========================================================
 """
@@ -35,7 +35,7 @@ M1, M2, I1, I2, L1, L2, G, GRAVITY_AS_PRINTED, DISTURBANCE_SCALE = range(N_PARAM
 
 @njit(inline="always")
 def mass_matrix(p, q, M):
-    """Inertia matrix M(q) (SPEC §1), written into ``M`` (2, 2)."""
+    """Inertia matrix M(q) (docs/model.md §1), written into ``M`` (2, 2)."""
     m2l1l2c = p[M2] * p[L1] * p[L2] * math.cos(q[1])
     m2l2sq = p[M2] * p[L2] * p[L2]
     M[0, 0] = (p[M1] + p[M2]) * p[L1] * p[L1] + m2l2sq + 2.0 * m2l1l2c + p[I1]
@@ -46,7 +46,7 @@ def mass_matrix(p, q, M):
 
 @njit(inline="always")
 def coriolis_times_qdot(p, q, qdot, out):
-    """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (SPEC §1)."""
+    """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (docs/model.md §1)."""
     h = p[M2] * p[L1] * p[L2] * math.sin(q[1])
     out[0] = -h * (2.0 * qdot[0] * qdot[1] + qdot[1] * qdot[1])
     out[1] = h * qdot[0] * qdot[0]
@@ -54,7 +54,7 @@ def coriolis_times_qdot(p, q, qdot, out):
 
 @njit(inline="always")
 def gravity(p, q, out):
-    """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (SPEC §1)."""
+    """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (model §1)."""
     g = p[G]
     c12 = math.cos(q[0] + q[1])
     first = math.cos(q[1]) if p[GRAVITY_AS_PRINTED] != 0.0 else math.cos(q[0])
@@ -64,7 +64,7 @@ def gravity(p, q, out):
 
 @njit(inline="always")
 def disturbance(p, q, qdot, out):
-    """The paper's disturbance d = [0.5 q̇1 + sin 3q1, 1.3 q̇2 − sin 2q2], scaled (SPEC §1)."""
+    """The paper's disturbance d = [0.5 q̇1 + sin 3q1, 1.3 q̇2 − sin 2q2], scaled (model §1)."""
     scale = p[DISTURBANCE_SCALE]
     out[0] = scale * (0.5 * qdot[0] + math.sin(3.0 * q[0]))
     out[1] = scale * (1.3 * qdot[1] - math.sin(2.0 * q[1]))
@@ -87,7 +87,7 @@ def bias_forces(p, q, qdot, out, work):
 
 @njit(inline="always")
 def potential_energy(p, q):
-    """Potential energy for the textbook gravity (SPEC §1 energy check)."""
+    """Potential energy for the textbook gravity (docs/model.md §1 energy check)."""
     return (p[M1] + p[M2]) * p[G] * p[L1] * math.sin(q[0]) + p[M2] * p[G] * p[L2] * math.sin(
         q[0] + q[1]
     )

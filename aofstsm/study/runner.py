@@ -18,7 +18,7 @@ from aofstsm.study.definitions import expand_study, study_settings
 from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
 from aofstsm.study.tables import MD_COLUMNS, markdown_table
 
-#: Columns of the metrics table (SPEC §8), overall values; per-joint RMSE follows.
+#: Columns of the metrics table (docs/model.md §8), overall values; per-joint RMSE follows.
 TABLE_METRICS = (
     "rmse_after",
     "max_abs_e_after",
@@ -30,7 +30,7 @@ TABLE_METRICS = (
 
 
 def metrics_table(name: str, runs, results) -> pd.DataFrame:
-    """One row per run: study, label, case, axis/level, status and the SPEC §8 metrics."""
+    """One row per run: study, label, case, axis/level, status and the docs/model.md §8 metrics."""
     rows = []
     for run, res in zip(runs, results, strict=True):
         c = run.config

@@ -1,4 +1,4 @@
-"""Desired joint trajectories with closed-form derivatives (SPEC §1): one member module per
+"""Desired joint trajectories with closed-form derivatives (docs/model.md §1): one member module per
 trajectory (contract: :mod:`aofstsm.family`).
 
 Built-in kinds (``TRAJECTORY_KINDS``; modules ``paper``, ``sines``, ``min_jerk``):

@@ -1,4 +1,4 @@
-"""The paper's 2-joint desired trajectory (SPEC §1). A trajectory member (:mod:`aofstsm.family`).
+"""The paper's 2-joint desired trajectory (model §1). A trajectory member (:mod:`aofstsm.family`).
 
 q_d = [0.5 sin 3t + 0.05 sin 6t, −0.2 cos 3t − 0.04 sin 6t − 0.2 cos 6t + 0.4]; no parameters.
 """

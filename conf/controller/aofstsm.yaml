@@ -1,5 +1,5 @@
 # Proposed method (eqs. 12, 30, 31, 18, 34), paper Sect. 5.1 gains.
-# SPEC §6: torque is tau = N u (the paper writes N twice in eqs. 16-17, 30).
+# docs/model.md §6: torque is tau = N u (the paper writes N twice in eqs. 16-17, 30).
 kind: aofstsm
 beta: 0.99
 nu: 0.8

@@ -1,6 +1,6 @@
 # @package _global_
 # Paper Figs. 6-8: the same comparison under the paper's measurement noise
-# (band-limited white noise, power 4e-8 at Ts = 1e-3, SPEC §3).
+# (band-limited white noise, power 4e-8 at Ts = 1e-3, docs/model.md §3).
 defaults:
   - override /noise: paper
 study:

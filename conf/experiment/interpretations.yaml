@@ -1,5 +1,5 @@
 # @package _global_
-# One run per interpretation SPEC §1-§6 settles, to show its effect on the paper's SF/OF
+# One run per interpretation docs/model.md §1-§6 settles, to show its effect on the paper's SF/OF
 # AOFSTSM run (table only). Each case is a list of overrides on the defaults.
 study:
   name: interpretations

@@ -1,5 +1,5 @@
 # @package _global_
-# Paper Fig. 2 / claim 1 (SPEC §9): SF AOFSTSM at beta in {0.1, 0.5, 0.99}, printed gains.
+# Paper Fig. 2 / claim 1 (docs/model.md §9): SF AOFSTSM at beta in {0.1, 0.5, 0.99}, printed gains.
 #   aofstsm experiment=paper_beta --multirun
 defaults:
   - override /observer: state

@@ -1,5 +1,5 @@
-# Output feedback: Levant's robust exact differentiator (SPEC §4, eq. 9).
-# The paper gives no L; SPEC §7 notes the loop's stability depends on it.
+# Output feedback: Levant's robust exact differentiator (docs/model.md §4, eq. 9).
+# The paper gives no L; docs/model.md §7 notes the loop's stability depends on it.
 # discretization "taylor" (Livne & Levant 2014) is the default; "euler" is plain Euler.
 feedback: output
 L: 1000.0

@@ -7,7 +7,7 @@ I2: 5.0
 l1: 1.0
 l2: 0.85
 g: 9.81
-# SPEC §1: "textbook" G1 uses cos q1 and conserves energy; the paper prints cos q2
+# docs/model.md §1: "textbook" G1 uses cos q1 and conserves energy; the paper prints cos q2
 # (set "as_printed" to reproduce it).
 gravity: textbook
 disturbance_scale: 1.0   # paper's d; 0 turns it off
