@@ -93,3 +93,21 @@ def test_version_prints_aofstsms_and_hydra_version_stays_available():
     )
     assert hydra.returncode == 0 and f"Hydra {version('hydra-core')}" in hydra.stdout
     assert aofstsm.__version__ == version("aofstsm")
+
+
+def test_every_package_of_the_checkout_is_in_the_wheel_list():
+    """``[tool.setuptools] packages`` is written out (conf/ maps into the package): a new
+    subpackage missing from it would import from the checkout and fail from a wheel."""
+    import pathlib
+    import tomllib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    listed = set(
+        tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {
+        ".".join(p.parent.relative_to(root).parts)
+        for top in ("aofstsm", "hydra_plugins")
+        for p in (root / top).rglob("__init__.py")
+    }
+    assert found - {"aofstsm.conf"} <= listed, sorted(found - listed)
