@@ -78,7 +78,7 @@ class LinkConfig:
 
 @dataclass(frozen=True)
 class PlantConfig:
-    """The manipulator (docs/model.md §1, paper Table 1; serial arms: issue 6).
+    """The manipulator (docs/model.md §1, paper Table 1).
 
     ``kind = "two_link"`` uses m1 … disturbance_scale (the closed form); ``kind = "serial"`` uses
     ``convention``, ``links``, ``gravity_vector``, ``coulomb_velocity`` and the per-joint
@@ -113,7 +113,7 @@ class PlantConfig:
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    """Desired trajectory (model §1; n joints: issue 6, layouts in :mod:`aofstsm.trajectories`).
+    """Desired trajectory (model §1; layouts in :mod:`aofstsm.trajectories`).
 
     ``paper``: the 2-joint q_d of model §1. ``sines``: q_d,i = offset_i + Σ_k A_ik sin(ω_ik t +
     φ_ik); ``amplitude``, ``frequency`` [rad/s] and ``phase`` [rad] are each a number (every joint,

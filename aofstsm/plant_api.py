@@ -1,6 +1,6 @@
 """Array-level plant helpers: M(q), C(q, q̇) q̇, G(q) for a :class:`PlantConfig` (docs/model.md §1).
 
-Both plant kinds: the 2-DOF closed form (``two_link``) and serial DH arms (``serial``, issue 6;
+Both plant kinds: the 2-DOF closed form (``two_link``) and serial DH arms (``serial``;
 friction and disturbance are not part of these three terms).
 """
 

@@ -13,7 +13,7 @@ All in one process tree, one after another, on the same machine:
    T=10 output=summary``, end to end (a subprocess, wall clock).
 4. *basic*: the first 50 of those jobs with ``hydra/launcher=basic``, end to end.
 
-Goal (issue 3): batch <= 1.5 x kernel + start-up. Results are checked: the batch sweep's
+Goal: batch <= 1.5 x kernel + start-up. Results are checked: the batch sweep's
 summary rows must equal the direct kernel's metrics. Not a test: no timing is asserted.
 """
 

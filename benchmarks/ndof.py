@@ -1,4 +1,4 @@
-"""Steps per second of the fused step loop for n = 2, 3, 6 joints (issue 6), compile excluded.
+"""Steps per second of the fused step loop for n = 2, 3, 6 joints, compile excluded.
 
 Each case is one output-feedback AOFSTSM run (the differentiator on every joint) on one thread,
 timed after a warm-up call of the same structure, best of ``--repeat``. Alongside, the plant

@@ -1,4 +1,4 @@
-"""Jitted drivers for the memory micro-benchmarks (issue 5, item 4).
+"""Jitted drivers for the memory micro-benchmarks.
 
 ``full_memory_sweep`` pushes N samples for two joints through the package's own
 :func:`aofstsm.fractional.gl.memory_step` with full memory (the path the fused kernel inlines);

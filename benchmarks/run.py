@@ -10,7 +10,7 @@ Every table is printed and written, with the machine, to ``<out>/results.json`` 
 per table beside it, and the printed text as ``tables.md``), and the horizon sweep is plotted to
 ``<out>/steps_vs_T.png``.
 
-Tables (items of issue 5):
+Tables:
 
 1. ``single``: steps/s of one run (OF + noise, AOFSTSM, T = 10 s) per memory option, one thread.
 2. ``batch``: runs × steps / s for batches of 1 … 10,000 runs with 1 and all threads, and the
@@ -148,7 +148,7 @@ COLUMNS = {
     ],
 }
 
-#: The single-run benchmark config of issue 5: OF + the paper's noise, AOFSTSM.
+#: The single-run benchmark config: OF + the paper's noise, AOFSTSM.
 OF_NOISE = {"observer.feedback": "output", "noise.power": 4.0e-8}
 NO_SERIES = aofstsm.OutputConfig(timeseries=False)
 

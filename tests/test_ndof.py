@@ -1,4 +1,4 @@
-"""n-joint runs (issue 6): trajectories, serial-arm configs, validation, closed loop, Hydra."""
+"""n-joint runs: trajectories, serial-arm configs, validation, closed loop, Hydra."""
 
 from pathlib import Path
 

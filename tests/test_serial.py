@@ -1,5 +1,5 @@
 """The serial-arm plant (DH rows, CRBA + RNEA) against closed forms, physics and an independent
-implementation (issue 6)."""
+implementation."""
 
 from pathlib import Path
 

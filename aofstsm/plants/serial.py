@@ -1,4 +1,4 @@
-"""General serial manipulator from Denavit–Hartenberg rows (issue 6).
+"""General serial manipulator from Denavit–Hartenberg rows.
 
 Rigid-body dynamics of a fixed-base open chain of n revolute or prismatic joints,
 
