@@ -1,6 +1,6 @@
 """One place for Numba's compilation flags.
 
-Every kernel in the package is decorated with :func:`njit` or :func:`njit_parallel` from here,
+Every kernel in the package is decorated with :func:`njit` from here,
 so the caching and floating-point policy is set once. ``fastmath`` stays off: the GL sums and the
 differentiator's fractional powers must be reproducible to the bit across runs and batch sizes.
 """
@@ -24,7 +24,3 @@ def njit(*args, **kwargs):
         return numba.njit(**options)(args[0])
     return numba.njit(*args, **options)
 
-
-def njit_parallel(func):
-    """The batch driver: ``parallel=True`` so that ``numba.prange`` spreads runs over threads."""
-    return numba.njit(parallel=True, **JIT_OPTIONS)(func)

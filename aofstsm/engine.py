@@ -23,7 +23,7 @@ from aofstsm import config as cfg
 from aofstsm import metrics as met
 from aofstsm.fractional import MEMORY_KINDS
 from aofstsm.fractional.soe import soe_fit
-from aofstsm.kernels import codegen
+from aofstsm.kernels import batch, codegen
 from aofstsm.kernels import layout as L
 from aofstsm.noise import noise_sigma
 from aofstsm.result import BatchResult, Result
@@ -234,25 +234,32 @@ def kernel_args(
 
 
 def kernel_for(args: KernelArgs):
-    """The driver of ``args``'s member set (generated and compiled or loaded once): the
-    ``prange`` batch driver, or for a single run the serial one (the same step loop, without
-    the parallel machinery's compile time)."""
-    module = codegen.kernel(args.members)
-    return module.run_serial if args.initial_state.shape[0] == 1 else module.run_batch
+    """The step loop of ``args``'s member set (generated and compiled or loaded once): its
+    module's ``simulate_run``, one call per run (:mod:`aofstsm.kernels.batch`)."""
+    return codegen.kernel(args.members).simulate_run
 
 
-def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None, outputs=None):
-    """Run the kernel on packed arrays in this thread; returns (metrics, status, t_stop,
+def call_kernel(
+    args: KernelArgs,
+    stop_flag: np.ndarray | None = None,
+    outputs=None,
+    threads: int | None = None,
+    errors: dict | None = None,
+):
+    """Run the kernel on packed arrays, from this thread; returns (metrics, status, t_stop,
     timeseries).
 
     ``stop_flag`` (int64, shape (1,)): set ``stop_flag[0] = 1`` from another thread to stop the
     runs (each polls it every ``layout.STOP_POLL_STEPS`` steps; the kernel releases the GIL);
-    default a fresh zero flag.
+    default a fresh zero flag. ``threads``: how many runs at once (default Numba's thread
+    count of this thread). A run whose call raises (its per-run buffers could not be allocated)
+    keeps its NOT_RUN slots; its error goes into ``errors`` when given, else the first such
+    error is raised after every other run has run.
     """
     outputs = args.allocate_outputs() if outputs is None else outputs
     if stop_flag is None:
         stop_flag = np.zeros(1, dtype=np.int64)
-    kernel_for(args)(
+    arrays = (
         args.structure,
         args.n_steps,
         args.h,
@@ -267,13 +274,14 @@ def call_kernel(args: KernelArgs, stop_flag: np.ndarray | None = None, outputs=N
         *outputs,
         stop_flag,
     )
+    n_runs = args.initial_state.shape[0]
+    threads = numba.get_num_threads() if threads is None else threads
+    raised = batch.run_batch(kernel_for(args), n_runs, arrays, threads)
+    if errors is not None:
+        errors.update(raised)
+    elif raised:
+        raise raised[min(raised)]
     return outputs
-
-
-def _kernel_in_worker(args: KernelArgs, outputs, threads: int):
-    # Numba's thread count is per thread: set it where the kernel is called.
-    numba.set_num_threads(threads)
-    call_kernel(args, stop.FLAG, outputs)
 
 
 def _need(config: cfg.RunConfig) -> str:
@@ -291,8 +299,8 @@ def check_slots(
     """``(status name, message)`` of every slot after a kernel call (model §2).
 
     A slot still NOT_RUN was interrupted before it started (after a stop request) or failed
-    (no stop: its per-run buffers could not be allocated, an error Numba drops on a ``prange``
-    worker); a slot that says OK but did not reach T failed.
+    (no stop: its per-run buffers could not be allocated); a slot that says OK but did not
+    reach T failed.
     """
     T = args.n_steps * args.h
     out = []
@@ -324,29 +332,25 @@ def check_slots(
 
 
 def _kernel_cache_counts(args: KernelArgs) -> tuple[int, int]:
-    """Numba's (cache hits, cache misses) so far for ``args``'s kernel (both dispatchers)."""
-    module = codegen.kernel(args.members)
-    hits = misses = 0
-    for dispatcher in (module.run_batch, module.run_serial, module.simulate_run):
-        hits += sum(dispatcher.stats.cache_hits.values())
-        misses += sum(dispatcher.stats.cache_misses.values())
-    return hits, misses
+    """Numba's (cache hits, cache misses) so far for ``args``'s kernel."""
+    stats = kernel_for(args).stats
+    return sum(stats.cache_hits.values()), sum(stats.cache_misses.values())
 
 
 def ensure_compiled(
-    config: cfg.RunConfig | None = None, kernel: codegen.Members | None = None, batch=False
+    config: cfg.RunConfig | None = None, kernel: codegen.Members | None = None
 ) -> CompileInfo:
     """Compile (or load from Numba's cache) the kernel of ``config``'s members (or ``kernel``,
-    a union holding them), timed once per process; ``batch``: its parallel driver too.
-    Without a config: the first kernel this process made ready, else the paper run's."""
+    a union holding them), timed once per process. Without a config: the first kernel this
+    process made ready, else the paper run's."""
     if config is None:
         if _compile_info:
             return next(iter(_compile_info.values()))
         config = cfg.RunConfig()
-    key = (members(config) if kernel is None else kernel, batch)
+    key = members(config) if kernel is None else kernel
     if key not in _compile_info:
         tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
-        args = kernel_args([tiny] * (2 if batch else 1), key[0])
+        args = kernel_args([tiny], key)
         hits_before, _ = _kernel_cache_counts(args)
         start = time.perf_counter()
         call_kernel(args)
@@ -394,9 +398,10 @@ def _run_chunk(
 ) -> list[Result]:
     """One kernel call over ``configs`` (one structure), in a worker thread; every slot checked.
 
-    A chunk whose outputs cannot be allocated, or whose kernel call raises (Numba raises a
-    lone run's allocation error as ``SystemError``), is retried run by run, so that one run
-    that cannot run is one ``failed`` result and the others still run.
+    A chunk whose arrays cannot be packed or whose outputs cannot be allocated is retried run
+    by run, so that one run that cannot run is one ``failed`` result and the others still run;
+    a run whose own buffers cannot be allocated fails alone (Numba raises it as
+    ``SystemError`` or ``MemoryError``, :func:`call_kernel` keeps it per run).
     """
     if stop.requested() is not None:
         return [_unfinished(c, "interrupted", "interrupted before it started") for c in configs]
@@ -421,8 +426,9 @@ def _run_chunk(
                 f"output=summary or a larger output.decimation needs less): {err}",
             )
         ]
+    errors: dict[int, Exception] = {}
     try:
-        stop.run_in_thread(_kernel_in_worker, args, outputs, threads)
+        stop.run_in_thread(call_kernel, args, stop.FLAG, outputs, threads, errors)
     except Exception as err:
         if len(configs) > 1:
             return [r for c in configs for r in _run_chunk([c], threads, kernel)]
@@ -439,6 +445,12 @@ def _run_chunk(
     first = configs[0]
     t = (np.arange(args.n_records) * int(first.output.decimation)) * args.h
     checked = check_slots(args, configs, status, t_stop, stop.requested() is not None)
+    for j, err in errors.items():
+        checked[j] = (
+            "failed",
+            f"the run could not run: the kernel call raised {type(err).__name__} ({err}); "
+            f"its per-run buffers need {_need(configs[j])}",
+        )
     return [
         Result(
             config=c,
@@ -505,13 +517,9 @@ def simulate_batch(
             ensure_compiled(first, kernel)
             bytes_per_run = _n_records(first) * first.n_joints * len(L.SIGNAL_NAMES) * 8
             for chunk in _chunks(indices, bytes_per_run):
-                if threads is not None:
-                    n_threads = threads
-                else:
-                    # prange spreads runs, not steps: a lone run gains nothing from more
-                    # threads (the batch table of benchmarks/README.md, 1 run: efficiency 0.5),
-                    # so it does not wake the thread pool.
-                    n_threads = 1 if len(chunk) == 1 else previous_threads
+                # A lone run goes on the calling thread (kernels/batch.py): more threads gain
+                # nothing, runs are not split over threads.
+                n_threads = threads if threads is not None else previous_threads
                 chunk_configs = [configs[i] for i in chunk]
                 chunk_results = _run_chunk(chunk_configs, n_threads, kernel)
                 for i, result in zip(chunk, chunk_results, strict=True):

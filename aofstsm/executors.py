@@ -2,7 +2,7 @@
 
 An executor takes chunks (lists of validated configs of one structure) and yields
 ``(chunk index, results)`` as chunks finish. Each chunk is one :func:`aofstsm.simulate_batch`
-call, i.e. one ``prange`` kernel call, wherever it runs.
+call, i.e. one kernel call (its runs spread over threads), wherever it runs.
 """
 
 from __future__ import annotations

@@ -14,10 +14,9 @@ COMPILE_NOTICE = (
 )
 
 
-def kernel_is_cached(config=None, batch: bool = False) -> bool:
+def kernel_is_cached(config=None) -> bool:
     """Whether Numba's on-disk cache holds the kernel of ``config``'s members (default: the
-    paper run's) for the current sources: its serial driver, or with ``batch`` the ``prange``
-    one.
+    paper run's) for the current sources.
 
     Reads the cache's index the way Numba does (its source stamp must match); any doubt
     counts as "not cached", which at worst prints the notice once too often.
@@ -29,7 +28,7 @@ def kernel_is_cached(config=None, batch: bool = False) -> bool:
     config = cfg.RunConfig() if config is None else config
     try:
         module = codegen.kernel(engine.members(config))
-        dispatcher = module.run_batch if batch else module.run_serial
+        dispatcher = module.simulate_run
         if dispatcher.signatures:  # compiled or loaded in this process already
             return True
         return bool(dispatcher._cache._cache_file._load_index())
@@ -37,10 +36,10 @@ def kernel_is_cached(config=None, batch: bool = False) -> bool:
         return False
 
 
-def announce_compile(out=print, config=None, batch: bool = False) -> None:
+def announce_compile(out=print, config=None) -> None:
     """Print :data:`COMPILE_NOTICE` if the kernel of ``config`` (see :func:`kernel_is_cached`)
     will compile before it runs."""
-    if not kernel_is_cached(config, batch):
+    if not kernel_is_cached(config):
         out(COMPILE_NOTICE)
 
 

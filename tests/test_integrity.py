@@ -132,9 +132,7 @@ def test_the_kernel_honours_the_stop_flag(compiled):
             import threading
 
             threading.Timer(0.5, stop.request).start()
-            from aofstsm.engine import _kernel_in_worker
-
-            stop.run_in_thread(_kernel_in_worker, args, outputs, 1)
+            stop.run_in_thread(call_kernel, args, stop.FLAG, outputs, 1)
     finally:
         stop.FLAG[0] = 0
     _, status, t_stop, _ = outputs
@@ -493,3 +491,24 @@ def test_json_of_the_config_round_trips(tmp_path):
     run_sweep([Job(0, [], config=config)], tmp_path, progress="off")
     row = load(tmp_path).iloc[0]
     assert aofstsm.config.from_dict(json.loads(row["config"])) == config
+
+
+def test_the_batch_driver_runs_every_run_once_and_keeps_a_failing_run_to_itself():
+    from aofstsm.kernels.batch import run_batch
+
+    calls = []
+    out = np.zeros(7)
+
+    def step_loop(r, target):
+        calls.append(r)
+        if r == 3:
+            raise MemoryError("no room for run 3")
+        target[r] = r + 1.0
+
+    for threads in (1, 2, 16):
+        calls.clear()
+        out[:] = 0.0
+        errors = run_batch(step_loop, 7, (out,), threads)
+        assert sorted(calls) == list(range(7))
+        assert list(errors) == [3] and isinstance(errors[3], MemoryError)
+        assert out.tolist() == [1.0, 2.0, 3.0, 0.0, 5.0, 6.0, 7.0]

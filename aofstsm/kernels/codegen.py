@@ -266,7 +266,8 @@ def _write(path: pathlib.Path, text: str) -> None:
 def kernel(members: Members):
     """The kernel module of ``members`` (written and imported once per process).
 
-    Its ``run_batch`` is the batch driver; calling it compiles or loads from Numba's cache.
+    Its ``simulate_run`` is the step loop of one run (:mod:`aofstsm.kernels.batch` spreads a
+    batch's runs over threads); its first call compiles it or loads it from Numba's cache.
     NOTE: a member file edited while this process runs is seen by the next process.
     """
     module = _by_members.get(members)

@@ -1,4 +1,4 @@
-"""The fused step loop and the ``prange`` batch driver (model §2): the template of every kernel.
+"""The fused step loop (model §2): the template of every kernel.
 
 :mod:`aofstsm.kernels.codegen` writes one copy of this file per chosen member set (controller,
 observer, trajectory, plant, memory kind): it replaces the lines marked ``# member: FAMILY`` by
@@ -27,21 +27,22 @@ and every ``STOP_POLL_STEPS`` steps the run reads ``stop_flag[0]``: when set it 
 interrupted (``kernels/layout.py``'s status codes; OK only when every step ran).
 
 No Python runs per step and nothing is allocated per step: every buffer is allocated once per
-run inside the ``prange`` body. Every part called per step is ``@njit(inline="always")`` (the
-serial plant and the sines trajectory excepted: large, and called), so Numba inlines it into
-this loop's IR: a call between separately compiled functions passes every array as a struct
-with its reference count (inlining took RK4 from 560 to 250 ns per step, benchmarks/README.md).
+run, at the top of :func:`simulate_run`. The loop is compiled ``nogil``: the batch driver
+(:mod:`aofstsm.kernels.batch`) calls it once per run from a pool of threads. Every part called
+per step is ``@njit(inline="always")`` (the serial plant and the sines trajectory excepted:
+large, and called), so Numba inlines it into this loop's IR: a call between separately compiled
+functions passes every array as a struct with its reference count
+(inlining took RK4 from 560 to 250 ns per step, benchmarks/README.md).
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from aofstsm import metrics
-from aofstsm._jit import njit, njit_parallel
+from aofstsm._jit import njit
 from aofstsm.fractional.gl import buffer_length, gl_weights, memory_step, weights_length
 from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import cholesky_solve
@@ -377,90 +378,3 @@ def simulate_run(
         for row_index in range((n_done + decimation - 1) // decimation, n_records):
             out_timeseries[r, row_index, :, :] = np.nan
 
-
-@njit_parallel
-def run_batch(
-    structure,
-    n_steps,
-    h,
-    plant_params,
-    run_params,
-    run_ints,
-    controller_params,
-    observer_params,
-    initial_state,
-    trajectory_params,
-    memory_coeffs,
-    out_metrics,
-    out_status,
-    out_t_stop,
-    out_timeseries,
-    stop_flag,
-):
-    """Simulate every run of a batch in parallel; see :func:`simulate_run` for the arrays."""
-    for r in numba.prange(plant_params.shape[0]):
-        # The parfor's gufunc types its index as uint64, the loop before it as int64: without
-        # the cast simulate_run (the whole step loop) compiles twice (83 s against 40 s cold,
-        # kernel rewrite measurement on a loaded 2-core machine).
-        simulate_run(
-            np.int64(r),
-            structure,
-            n_steps,
-            h,
-            plant_params,
-            run_params,
-            run_ints,
-            controller_params,
-            observer_params,
-            initial_state,
-            trajectory_params,
-            memory_coeffs,
-            out_metrics,
-            out_status,
-            out_t_stop,
-            out_timeseries,
-            stop_flag,
-        )
-
-
-@njit
-def run_serial(
-    structure,
-    n_steps,
-    h,
-    plant_params,
-    run_params,
-    run_ints,
-    controller_params,
-    observer_params,
-    initial_state,
-    trajectory_params,
-    memory_coeffs,
-    out_metrics,
-    out_status,
-    out_t_stop,
-    out_timeseries,
-    stop_flag,
-):
-    """:func:`run_batch` on the calling thread, without the parallel machinery: what a one-run
-    call uses, so that its first result does not wait for the parfor's compilation."""
-    for r in range(plant_params.shape[0]):
-        simulate_run(
-            r,
-            structure,
-            n_steps,
-            h,
-            plant_params,
-            run_params,
-            run_ints,
-            controller_params,
-            observer_params,
-            initial_state,
-            trajectory_params,
-            memory_coeffs,
-            out_metrics,
-            out_status,
-            out_t_stop,
-            out_timeseries,
-            stop_flag,
-        )

@@ -2,7 +2,7 @@
 
 ``hydra/launcher=batch`` receives Hydra's batch of job overrides, composes and validates every
 job, and hands them to :func:`aofstsm.sweep.run_sweep`, which runs the jobs that share a
-structure as chunks of one ``prange`` kernel call each (in this process, or on Ray with
+structure as chunks of one kernel call each (in this process, or on Ray with
 ``hydra.launcher.executor=ray``) and writes one Parquet dataset at the sweep directory. Jobs
 that fail composition or validation are reported (status ``invalid``) and do not stop the
 others; they come back as FAILED JobReturns, so the sweep still exits non-zero.
@@ -663,9 +663,7 @@ class BatchLauncher(Launcher):
             from aofstsm.startup import announce_compile
 
             first = next(job.config for job in jobs if job.error is None)
-            announce_compile(
-                lambda line: print(f"aofstsm: {line}", flush=True), first, batch=len(jobs) > 1
-            )
+            announce_compile(lambda line: print(f"aofstsm: {line}", flush=True), first)
         # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
         # is one kernel call unless chunk_size says otherwise; every job returns a score.
         tuning = optimizing(self.config.hydra.sweeper)
