@@ -167,20 +167,24 @@ def test_fit_coefficients_are_read_only():
         coef[0] = 1.0
 
 
-def test_own_least_squares_matches_numpy_lstsq():
+def test_least_squares_is_the_minimum_norm_solution():
     from aofstsm.fractional.soe import _lstsq
 
     rng = np.random.default_rng(7)
     A = rng.normal(size=(300, 12))
     b = rng.normal(size=300)
-    np.testing.assert_allclose(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0], rtol=1e-10)
-    # Fewer rows than unknowns (a horizon a few lags past the exact window): minimum norm.
+    # Full column rank: the residual is orthogonal to every column (the normal equations).
+    x = _lstsq(A, b)
+    assert np.abs(A.T @ (A @ x - b)).max() < 1e-10 * np.abs(A.T @ b).max()
+    # Fewer rows than unknowns (a horizon a few lags past the exact window): A x = b exactly,
+    # and x in the row space of A (minimum norm), i.e. x = A^T (A A^T)^-1 b.
     wide = rng.normal(size=(7, 12))
-    np.testing.assert_allclose(
-        _lstsq(wide, b[:7]), np.linalg.lstsq(wide, b[:7], rcond=None)[0], rtol=1e-9, atol=1e-12
-    )
-    # Rank-deficient: the minimum-norm solution, as lstsq gives.
+    x = _lstsq(wide, b[:7])
+    np.testing.assert_allclose(wide @ x, b[:7], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(x, wide.T @ np.linalg.solve(wide @ wide.T, b[:7]), atol=1e-12)
+    # Rank-deficient (two equal columns): the minimum-norm solution splits their weight evenly
+    # and still satisfies the normal equations.
     A[:, 5] = A[:, 4]
-    np.testing.assert_allclose(
-        _lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0], rtol=1e-8, atol=1e-12
-    )
+    x = _lstsq(A, b)
+    assert abs(x[4] - x[5]) < 1e-10 * abs(x[4])
+    assert np.abs(A.T @ (A @ x - b)).max() < 1e-10 * np.abs(A.T @ b).max()

@@ -42,6 +42,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from aofstsm._jit import njit
 from aofstsm.fractional.gl import SOE, buffer_length, gl_weights, memory_step, weights_length
@@ -65,116 +66,18 @@ def gl_weights_np(alpha: float, n_weights: int) -> np.ndarray:
     return np.cumprod(factors[:n_weights])
 
 
-@njit
-def _householder(A, b):
-    """In place: A ← R (upper triangle of its first n rows), b ← Qᵀ b, by Householder QR."""
-    m, n = A.shape
-    v = np.empty(m)
-    for j in range(min(m, n)):
-        norm = 0.0
-        for i in range(j, m):
-            norm += A[i, j] * A[i, j]
-        norm = np.sqrt(norm)
-        if norm == 0.0:
-            continue
-        for i in range(j, m):
-            v[i] = A[i, j]
-        v[j] += norm if v[j] >= 0.0 else -norm
-        vv = 0.0
-        for i in range(j, m):
-            vv += v[i] * v[i]
-        scale = 2.0 / vv
-        for c in range(j, n):
-            dot = 0.0
-            for i in range(j, m):
-                dot += v[i] * A[i, c]
-            dot *= scale
-            for i in range(j, m):
-                A[i, c] -= dot * v[i]
-        dot = 0.0
-        for i in range(j, m):
-            dot += v[i] * b[i]
-        dot *= scale
-        for i in range(j, m):
-            b[i] -= dot * v[i]
-
-
-@njit
-def _jacobi_min_norm(R, b, rcond):
-    """Minimum-norm least squares of a small ``R x ≈ b`` by one-sided (Hestenes) Jacobi SVD.
-
-    Plane rotations orthogonalise the columns of R (R V = U Σ, V accumulated); then
-    ``x = Σ_{σ_i > rcond σ_max} V_i (R V)_iᵀ b / σ_i²``. Jacobi is as accurate as LAPACK's SVD
-    for the singular values that matter here (relative accuracy) and, jitted, takes ~1 ms for
-    44 × 44. The columns of R and V are kept as rows (``C = Rᵀ``, ``W = Vᵀ``) so that every
-    rotation runs over contiguous memory.
-    """
-    r, n = R.shape
-    C = R.T.copy()
-    W = np.eye(n)
-    eps = np.finfo(np.float64).eps
-    for _sweep in range(60):
-        rotated = False
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(r):
-                    alpha += C[p, i] * C[p, i]
-                    beta += C[q, i] * C[q, i]
-                    gamma += C[p, i] * C[q, i]
-                if alpha == 0.0 or beta == 0.0 or abs(gamma) <= eps * np.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
-                c = 1.0 / np.sqrt(1.0 + t * t)
-                s = c * t
-                for i in range(r):
-                    cp = C[p, i]
-                    C[p, i] = c * cp - s * C[q, i]
-                    C[q, i] = s * cp + c * C[q, i]
-                for i in range(n):
-                    wp = W[p, i]
-                    W[p, i] = c * wp - s * W[q, i]
-                    W[q, i] = s * wp + c * W[q, i]
-        if not rotated:
-            break
-    sigma2 = np.zeros(n)
-    for j in range(n):
-        for i in range(r):
-            sigma2[j] += C[j, i] * C[j, i]
-    cut = (rcond * np.sqrt(sigma2.max())) ** 2
-    x = np.zeros(n)
-    for j in range(n):
-        if sigma2[j] > cut and sigma2[j] > 0.0:
-            proj = 0.0
-            for i in range(r):
-                proj += C[j, i] * b[i]
-            coef = proj / sigma2[j]
-            for i in range(n):
-                x[i] += W[j, i] * coef
-    return x
-
-
 def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Minimum-norm least squares, as ``np.linalg.lstsq(A, b, rcond=None)``, for tall thin A.
+    """Minimum-norm least squares ``A x ≈ b`` (LAPACK's SVD-based ``gelsd`` through
+    ``np.linalg.lstsq``), singular values below ``eps · max(m, n) · σ_max`` cut.
 
-    Householder QR (jitted: ~0.1 ms for 728 × 44), then a jitted Jacobi SVD of the small R.
-    NOTE: no LAPACK call at all: on a loaded 2-core machine OpenBLAS's threads made
-    ``np.linalg.lstsq`` take 0.1–0.2 s instead of ~2 ms, and ``np.linalg.svd`` of a 44 × 44 R
-    0.1 s (both measured), longer than the run the fit serves.
+    BLAS is held to one thread for the call (threadpoolctl): a 728 × 44 problem gains nothing
+    from more, and on a loaded 2-core machine waking OpenBLAS's threads made single calls take
+    0.1–0.2 s instead of ~1 ms (measured). A jitted QR + Jacobi SVD of our own was as accurate
+    (the weight errors of :func:`soe_weight_error` agree to the digits shown in this module's
+    docstring) but cost every cold start ~1.8 s of compilation.
     """
-    A = np.array(A, dtype=np.float64)
-    b = np.array(b, dtype=np.float64)
-    m, n = A.shape
-    _householder(A, b)
-    # R is n × n, or m × n (upper trapezoidal) when there are fewer rows than unknowns (a
-    # horizon only a few lags past the exact window): then the minimum-norm solution.
-    r = min(m, n)
-    R = np.ascontiguousarray(np.triu(A[:r, :n]))
-    return _jacobi_min_norm(R, np.ascontiguousarray(b[:r]), np.finfo(np.float64).eps * max(m, n))
+    with threadpool_limits(1, user_api="blas"):
+        return np.linalg.lstsq(A, b, rcond=np.finfo(np.float64).eps * max(A.shape))[0]
 
 
 @lru_cache(maxsize=256)
