@@ -11,6 +11,7 @@ the other for composition.
 
 from __future__ import annotations
 
+import copy
 import importlib.resources
 
 from omegaconf import DictConfig, OmegaConf
@@ -58,17 +59,83 @@ def to_run_config(cfg: DictConfig) -> RunConfig:
 
 
 def compose(overrides=(), with_hydra: bool = False) -> DictConfig:
-    """Compose ``conf/config.yaml`` with ``overrides``, inside or outside a running Hydra app."""
-    from hydra import compose as hydra_compose
+    """Compose ``conf/config.yaml`` with ``overrides``, inside or outside a running Hydra app.
+
+    Without the ``hydra`` node, the configs of one set of group choices are composed once per
+    process (:func:`_compose_by_groups`): a study composes a few hundred runs that differ only
+    in values, and Hydra's composition (the defaults tree, every YAML file read) took ~0.1 s
+    each, most of the paper study's time once its kernels are cached.
+    """
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    kwargs = {
-        "config_name": "config",
-        "overrides": list(overrides),
-        "return_hydra_config": with_hydra,
-    }
     if GlobalHydra.instance().is_initialized():
-        return hydra_compose(**kwargs)
+        return _compose(list(overrides), with_hydra)
     with initialize_config_module(config_module=CONF_MODULE, version_base=None):
-        return hydra_compose(**kwargs)
+        return _compose(list(overrides), with_hydra)
+
+
+def _compose(overrides: list[str], with_hydra: bool) -> DictConfig:
+    from hydra import compose as hydra_compose
+
+    if not with_hydra:
+        cfg = _compose_by_groups(overrides)
+        if cfg is not None:
+            return cfg
+    return hydra_compose(
+        config_name="config", overrides=overrides, return_hydra_config=with_hydra
+    )
+
+
+#: Composed configs by (config search path, group-choice overrides); never handed out, copied.
+_by_groups: dict[tuple, DictConfig] = {}
+_BY_GROUPS_MAX = 64
+
+
+def _compose_by_groups(overrides: list[str]) -> DictConfig | None:
+    """``overrides`` composed as Hydra does, from a cached composition of their group choices.
+
+    Hydra composes the defaults list from the overrides that choose a config group
+    (``controller=fonftsm``, ``experiment=paper``), then applies the others (``T=2``,
+    ``controller.N=[0.5,5.0]``, ``+key=v``, ``~key``) to the composed config in struct mode,
+    in order. Here the first part is cached and the second is Hydra's own step
+    (``ConfigLoaderImpl._apply_overrides_to_config``) on a copy, so the result is Hydra's.
+    ``None`` (compose as usual) for what this does not cover: sweeps, ``hydra.`` overrides, an
+    override Hydra would refuse (its own path then gives its own error), or a Hydra without
+    these internals. ``tests/test_compose.py`` compares both paths on every preset.
+    """
+    try:
+        from hydra._internal.config_loader_impl import ConfigLoaderImpl
+        from hydra.core.global_hydra import GlobalHydra
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        loader = GlobalHydra.instance().hydra.config_loader
+        repo = loader.repository
+        parsed = OverridesParser.create().parse_overrides(overrides)
+        groups, values = [], []
+        for override in parsed:
+            if override.is_sweep_override() or override.is_hydra_override():
+                return None
+            is_group = repo.group_exists(override.key_or_group)
+            if isinstance(override.value(), dict) or not is_group:
+                values.append(override)
+            else:
+                groups.append(override.input_line)
+        search_path = tuple(
+            (element.provider, element.path)
+            for element in loader.get_search_path().config_search_path
+        )
+        key = (search_path, tuple(groups))
+        base = _by_groups.get(key)
+        if base is None:
+            from hydra import compose as hydra_compose
+
+            base = hydra_compose(config_name="config", overrides=groups)
+            if len(_by_groups) >= _BY_GROUPS_MAX:
+                _by_groups.pop(next(iter(_by_groups)))
+            _by_groups[key] = base
+        cfg = copy.deepcopy(base)
+        ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+        return cfg
+    except Exception:  # any doubt: Hydra's own path, with its own error if the input is bad
+        return None
