@@ -7,6 +7,8 @@ differentiator's fractional powers must be reproducible to the bit across runs a
 
 from __future__ import annotations
 
+import types
+
 import numba
 
 CACHE = True
@@ -24,3 +26,20 @@ def njit(*args, **kwargs):
         return numba.njit(**options)(args[0])
     return numba.njit(*args, **options)
 
+
+def pure_python(dispatcher):
+    """The Python function behind a jitted one, calling the Python functions behind the jitted
+    functions it calls: for a one-off evaluation (validation's M(q0) of a serial arm) that
+    should not wait seconds for Numba to compile code it would run once."""
+    func = dispatcher.py_func
+    names = {
+        name: pure_python(value)
+        for name, value in func.__globals__.items()
+        if isinstance(value, numba.core.registry.CPUDispatcher) and name in func.__code__.co_names
+    }
+    if not names:
+        return func
+    scope = {**func.__globals__, **names}
+    return types.FunctionType(
+        func.__code__, scope, func.__name__, func.__defaults__, func.__closure__
+    )

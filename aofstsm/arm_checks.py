@@ -13,7 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from aofstsm import config as cfg
+from aofstsm._jit import pure_python
 from aofstsm.plants import serial
+
+#: M(q) evaluated in Python: validation needs it once per config, and compiling the jitted
+#: one took ~3 s of a cold start (the kernel compiles its own, inlined, copy).
+_mass_matrix = pure_python(serial.mass_matrix)
 
 #: Relative size (to trace M) below which an eigenvalue or a diagonal entry counts as zero.
 SINGULAR = 1e-10
@@ -29,7 +34,7 @@ def check_mass_matrix(config: cfg.RunConfig) -> None:
     n = len(plant.links)
     q0 = np.array(cfg._per_joint("plant.q0", plant.q0, n), dtype=np.float64)
     M = np.empty((n, n))
-    serial.mass_matrix(plant_row(plant), q0, M, np.empty(serial.work_length(n)))
+    _mass_matrix(plant_row(plant), q0, M, np.empty(pure_python(serial.work_length)(n)))
     scale = max(float(np.trace(M)), 1e-300)
     for i in range(n):
         if not M[i, i] > SINGULAR * scale:

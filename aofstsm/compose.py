@@ -87,6 +87,19 @@ def _compose(overrides: list[str], with_hydra: bool) -> DictConfig:
     )
 
 
+def search_path_key() -> tuple:
+    """Where compositions come from now: the running Hydra app's config search path, or
+    ``conf/`` alone outside an app (what a cache of compositions must be keyed by)."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    if not GlobalHydra.instance().is_initialized():
+        return (CONF_PATH,)
+    loader = GlobalHydra.instance().hydra.config_loader
+    return tuple(
+        (element.provider, element.path) for element in loader.get_search_path().config_search_path
+    )
+
+
 #: Composed configs by (config search path, group-choice overrides); never handed out, copied.
 _by_groups: dict[tuple, DictConfig] = {}
 _BY_GROUPS_MAX = 64
@@ -121,11 +134,7 @@ def _compose_by_groups(overrides: list[str]) -> DictConfig | None:
                 values.append(override)
             else:
                 groups.append(override.input_line)
-        search_path = tuple(
-            (element.provider, element.path)
-            for element in loader.get_search_path().config_search_path
-        )
-        key = (search_path, tuple(groups))
+        key = (search_path_key(), tuple(groups))
         base = _by_groups.get(key)
         if base is None:
             from hydra import compose as hydra_compose

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from aofstsm import budget, family, stop
+from aofstsm import budget, family, precompile, stop
 from aofstsm import config as cfg
 from aofstsm import metrics as met
 from aofstsm.fractional import MEMORY_KINDS
@@ -101,9 +101,23 @@ def union_members(configs: Iterable[cfg.RunConfig]) -> dict[tuple, codegen.Membe
 
 def plan_kernels(configs: Iterable[cfg.RunConfig]) -> None:
     """Announce the runs a process will simulate (in several calls, e.g. a study's parts): each
-    later call uses the one kernel per (trajectory, plant, memory kind) covering them all."""
-    for kernel in union_members(configs).values():
+    later call uses the one kernel per (trajectory, plant, memory kind) covering them all, and
+    kernels not in the cache start compiling now, in parallel (:mod:`aofstsm.precompile`)."""
+    configs = list(configs)
+    kernels = union_members(configs)
+    for kernel in kernels.values():
         codegen.plan(kernel)
+    _precompile(configs, kernels)
+
+
+def _precompile(configs, kernels: dict[tuple, codegen.Members]) -> None:
+    """Start the background compiles of ``kernels`` (the covers a call will use), each with
+    one of ``configs`` that runs on it."""
+    examples: dict[codegen.Members, cfg.RunConfig] = {}
+    for c in configs:
+        m = members(c)
+        examples.setdefault(codegen.loaded_cover(kernels[(m.trajectory, m.plant, m.memory)]), c)
+    precompile.start(examples)
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:
@@ -349,6 +363,7 @@ def ensure_compiled(
         config = cfg.RunConfig()
     key = members(config) if kernel is None else kernel
     if key not in _compile_info:
+        precompile.wait(key)  # a child compiling it: then it loads from the cache
         tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
         args = kernel_args([tiny], key)
         hits_before, _ = _kernel_cache_counts(args)
@@ -509,6 +524,8 @@ def simulate_batch(
     for index, c in enumerate(configs):
         groups.setdefault(structure_key(c), []).append(index)
     kernels = union_members(configs)
+    if len(groups) > 1:
+        _precompile(configs, kernels)
     with stop.signals() as outermost:
         for indices in groups.values():
             first = configs[indices[0]]

@@ -27,12 +27,8 @@ def kernel_is_cached(config=None) -> bool:
 
     config = cfg.RunConfig() if config is None else config
     try:
-        module = codegen.kernel(engine.members(config))
-        dispatcher = module.simulate_run
-        if dispatcher.signatures:  # compiled or loaded in this process already
-            return True
-        return bool(dispatcher._cache._cache_file._load_index())
-    except Exception:  # a Numba without this layout: say it may compile
+        return codegen.is_cached(engine.members(config))
+    except Exception:  # a member that cannot be resolved: validation will say why
         return False
 
 

@@ -295,18 +295,38 @@ def loaded_cover(members: Members) -> Members:
     return min(covering, key=lambda m: len(m.controller) + len(m.observer))
 
 
-def _load(members: Members):
+def write_source(members: Members) -> tuple[str, pathlib.Path]:
+    """Write the kernel module of ``members`` into the kernel directory (once: an unchanged
+    file keeps its stamp); returns its module name and path."""
     text = source(members)
     name = f"aofstsm_kernel_{key(members, text)}"
     with _lock:
-        if name in _modules:
-            return _modules[name]
         path = kernel_dir() / f"{name}.py"
         try:
             _write(path, text)
         except OSError:
             path = pathlib.Path(tempfile.gettempdir()) / "aofstsm_kernels" / f"{name}.py"
             _write(path, text)
+    return name, path
+
+
+def is_cached(members: Members) -> bool:
+    """Whether ``members``' step loop is compiled in this process or in Numba's on-disk cache
+    for the current sources (the cache's index read as Numba reads it; any doubt: False)."""
+    try:
+        dispatcher = kernel(members).simulate_run
+        if dispatcher.signatures:
+            return True
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # a Numba without this layout
+        return False
+
+
+def _load(members: Members):
+    name, path = write_source(members)
+    with _lock:
+        if name in _modules:
+            return _modules[name]
         spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import lru_cache
 
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from aofstsm.compose import compose, to_run_config
+from aofstsm.compose import compose, search_path_key, to_run_config
 from aofstsm.config import RunConfig
 
 #: Short names for swept keys in run labels.
@@ -80,8 +81,18 @@ def expand_study(name: str, overrides=()) -> list[StudyRun]:
 
     A preset lists its runs either as a ``hydra.sweeper.params`` grid (the same grid a
     ``--multirun`` would launch) or as ``study.cases`` (label → overrides) crossed with each of
-    ``study.axes`` (keys scaled by levels).
+    ``study.axes`` (keys scaled by levels). Expanded once per process and arguments (a study
+    with parts expands each part to plan its kernels, then to run it).
     """
+    return list(_expand_study(name, tuple(overrides), search_path_key()))
+
+
+@lru_cache(maxsize=64)
+def _expand_study(name: str, overrides: tuple[str, ...], where: tuple) -> tuple[StudyRun, ...]:
+    return tuple(_expand(name, overrides))
+
+
+def _expand(name: str, overrides) -> list[StudyRun]:
     base = [f"experiment={name}", *overrides]
     cfg = _compose(base, with_hydra=True)
     settings = OmegaConf.to_container(cfg.study, resolve=True) if cfg.get("study") else None

@@ -13,7 +13,7 @@ from aofstsm._version import __version__
 from aofstsm.config import validate
 from aofstsm.engine import plan_kernels, simulate_batch
 from aofstsm.metrics import METRIC_NAMES
-from aofstsm.study import figures
+from aofstsm.study import drawing
 from aofstsm.study.definitions import expand_study, study_settings
 from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
 from aofstsm.study.tables import MD_COLUMNS, markdown_table
@@ -87,10 +87,13 @@ def run_study(
         # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
         leaves = [s for s in settings["include"] if not study_settings(s, overrides).get("include")]
         plan_kernels(r.config for sub in leaves for r in expand_study(sub, overrides))
-        children = [
-            run_study(sub, overrides, output_dir / sub, threads, log, before_compile, memory_budget)
-            for sub in settings["include"]
-        ]
+        with drawing.figure_worker():  # figures drawn while the next part runs
+            children = [
+                run_study(
+                    sub, overrides, output_dir / sub, threads, log, before_compile, memory_budget
+                )
+                for sub in settings["include"]
+            ]
         table = pd.concat([c.table for c in children], ignore_index=True)
         files = [
             write_parquet(table, output_dir / "table.parquet", {"study": name}),
@@ -154,9 +157,9 @@ def run_study(
     for fig in settings.get("figures", []):
         path = output_dir / f"{name}_{fig}"
         if fig == "robustness":
-            files += figures.robustness(table, settings["axes"], path, title)
+            files += drawing.draw(fig, table, settings["axes"], path, title, path=path)
         else:
-            files += getattr(figures, fig)(runs, list(batch), path, title)
+            files += drawing.draw(fig, runs, list(batch), path, title, path=path)
     return StudyOutcome(name, table, files)
 
 

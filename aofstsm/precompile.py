@@ -1,0 +1,152 @@
+"""Compile the kernels a process will need in parallel, each in a child process.
+
+Each member set's kernel compiles on one core (LLVM does not spread one function over cores),
+5–8 s cold on a 2-core x86-64 machine, and a study or a sweep over plants, trajectories or
+memory kinds needs several. When a process knows them up front (a study plans its kernels,
+:func:`aofstsm.engine.plan_kernels`; a batch over several member sets), :func:`start` launches
+one child per uncached kernel but the first (compiled here, as it is needed first), as many at
+a time as there are cores but one: each compiles its kernel
+into Numba's on-disk cache and exits, while this process goes on composing, validating and
+running what is ready. :func:`wait` (called before a kernel's first use) waits for its child;
+the kernel then loads from the cache. A child that fails costs nothing but its time: the kernel
+compiles here as it would have without it.
+
+Only the package's own members are compiled this way: a user's member may live where a child
+process cannot import it (a test module, ``__main__``), so its kernel compiles in-process.
+Set ``AOFSTSM_PRECOMPILE=0`` to compile everything in-process.
+
+Child: ``python -m aofstsm.precompile FILE`` (FILE: a pickled ``(Members, RunConfig)``).
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+import threading
+
+from aofstsm import family
+from aofstsm.kernels import codegen
+
+_lock = threading.Lock()
+_jobs: dict[codegen.Members, dict] = {}
+_queue: list[codegen.Members] = []
+
+
+def enabled() -> bool:
+    return os.environ.get("AOFSTSM_PRECOMPILE", "1") != "0" and (os.cpu_count() or 1) > 1
+
+
+def _own(members: codegen.Members) -> bool:
+    """Whether every member is one of the package's (importable by any child process)."""
+    for f in family.FAMILIES:
+        names = getattr(members, f)
+        for name in (names,) if isinstance(names, str) else names:
+            if not family.module_name(f, name).startswith("aofstsm."):
+                return False
+    return True
+
+
+def start(kernels: dict) -> int:
+    """Compile ``kernels`` ({Members: a RunConfig it runs}, in the order they will be needed) in
+    child processes, those not yet in Numba's cache but the first, which this process
+    compiles itself when it needs it; returns how many were queued."""
+    if not enabled():
+        return 0
+    todo = [
+        (m, c)
+        for m, c in kernels.items()
+        if m not in _jobs and _own(m) and not codegen.is_cached(m)
+    ]
+    # The first is needed first: it compiles here, at once, while the children take the rest.
+    todo = todo[1:]
+    if not todo:
+        return 0
+    with _lock:
+        for members, config in todo:
+            codegen.write_source(members)  # stamped once, before any child reads it
+            _jobs[members] = {
+                "members": members,
+                "config": config,
+                "process": None,
+                "done": threading.Event(),
+            }
+            _queue.append(members)
+    threading.Thread(target=_launch, name="aofstsm-precompile", daemon=True).start()
+    return len(todo)
+
+
+def _launch() -> None:
+    """Run the queued children, at most one per core but one at a time (the other core is this
+    process's, compiling or running what it needs now)."""
+    slots = threading.Semaphore(max(1, (os.cpu_count() or 1) - 1))
+    while True:
+        slots.acquire()
+        with _lock:
+            if not _queue:
+                slots.release()
+                return
+            members = _queue.pop(0)
+            job = _jobs[members]
+        threading.Thread(target=_run_child, args=(job, slots), daemon=True).start()
+
+
+def _run_child(job: dict, slots: threading.Semaphore) -> None:
+    try:
+        fd, path = tempfile.mkstemp(prefix="aofstsm-precompile-", suffix=".pkl")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump((job["members"], job["config"]), fh)
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p or os.getcwd() for p in sys.path)
+        env["AOFSTSM_PRECOMPILE"] = "0"
+        with _lock:
+            job["process"] = subprocess.Popen(
+                [sys.executable, "-m", "aofstsm.precompile", path],
+                env=env,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        job["process"].wait()
+        os.unlink(path)
+    except OSError:
+        pass  # no child: the kernel compiles in-process
+    finally:
+        job["done"].set()
+        slots.release()
+
+
+def wait(members: codegen.Members) -> None:
+    """Wait until the child compiling ``members`` (if any) has finished; a kernel still queued
+    is taken off the queue (it compiles in-process now, as soon as it is needed)."""
+    with _lock:
+        job = _jobs.get(members)
+        if job is None:
+            return
+        if members in _queue:
+            _queue.remove(members)
+            job["done"].set()
+    job["done"].wait()
+
+
+@atexit.register
+def _stop_children() -> None:
+    for job in list(_jobs.values()):
+        process = job.get("process")
+        if process is not None and process.poll() is None:
+            process.kill()
+
+
+def _child(path: str) -> None:
+    from aofstsm.engine import ensure_compiled
+
+    with open(path, "rb") as fh:
+        members, config = pickle.load(fh)
+    ensure_compiled(config, members)
+
+
+if __name__ == "__main__":
+    _child(sys.argv[1])
