@@ -287,9 +287,12 @@ def plan(members: Members) -> None:
 
 
 def loaded_cover(members: Members) -> Members:
-    """A kernel loaded (or planned) in this process that holds ``members`` (the smallest), else
-    ``members``: a later study of the same process reuses the kernel an earlier one compiled."""
-    covering = [m for m in [*_by_members, *_planned] if m.covers(members)]
+    """A kernel compiled (or planned) in this process that holds ``members`` (the smallest),
+    else ``members``: a later study of the same process reuses the kernel an earlier one
+    compiled. A module only imported (to ask whether it is cached) does not count: using it
+    would compile one kernel more."""
+    ready = [m for m, module in _by_members.items() if module.simulate_run.signatures]
+    covering = [m for m in [*ready, *_planned] if m.covers(members)]
     if not covering:
         return members
     return min(covering, key=lambda m: len(m.controller) + len(m.observer))

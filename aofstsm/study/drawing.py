@@ -44,7 +44,8 @@ def figure_worker():
         yield
         return
     # spawn, not fork: this process holds threads (the kernel's, the compile launcher's).
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    workers = min(2, os.cpu_count() or 1)
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     _state["pool"], _state["futures"] = pool, []
     try:
         yield
