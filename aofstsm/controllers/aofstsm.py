@@ -21,7 +21,7 @@ import math
 
 from aofstsm._jit import njit
 from aofstsm.family import Param
-from aofstsm.kernels.maths import sig, sign
+from aofstsm.kernels.maths import sign
 
 PARAMS = (
     Param("k1_bar", 0.1, low=0.0, doc="k̄1, weight of D^{β−1} sig(e)^ν in s (eq. 12)"),
@@ -68,14 +68,17 @@ def super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, h,
     xi2 = qdot_hat * qdot_hat
     adaptive_term = state[SIGMA] + xi1 * state[SIGMA + 1] + xi2 * state[SIGMA + 2]
     eta_i = state[ETA]
-    u = qd_ddot - k1_bar * d_der - k2_bar * edot + adaptive_term - k1 * sig(s, 0.5) + eta_i
+    # |s|^{1/2} once: sig(s)^{1/2} is its signed copy and eq. 34 divides by it.
+    root_s = math.sqrt(abs(s))
+    sig_half = math.copysign(root_s, s) if s != 0.0 else 0.0
+    u = qd_ddot - k1_bar * d_der - k2_bar * edot + adaptive_term - k1 * sig_half + eta_i
     tau = p[N_GAIN] * u
     sign_s = sign(s)
     state[ETA] = eta_i - h * k2 * sign_s
     if adapt and abs(s) > p[ZETA]:
         # −γ Ξ Bᵀ K ξ with ξ = [sig(s)^{1/2}, η], B = [|s|^{−1/2}, 0]ᵀ (eq. 34 written out).
         gamma = p[GAMMA]
-        drive = 0.5 * ((4.0 * k2 + k1 * k1) * sign_s - k1 * eta_i / math.sqrt(abs(s)))
+        drive = 0.5 * ((4.0 * k2 + k1 * k1) * sign_s - k1 * eta_i / root_s)
         state[SIGMA] -= h * gamma * drive
         state[SIGMA + 1] -= h * gamma * xi1 * drive
         state[SIGMA + 2] -= h * gamma * xi2 * drive

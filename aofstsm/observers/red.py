@@ -24,16 +24,12 @@ import math
 import numpy as np
 
 from aofstsm._jit import njit
+from aofstsm.kernels.maths import sig
 
 DISCRETIZATIONS = {"euler": 0, "taylor": 1}
 EULER, TAYLOR = 0, 1
 #: Levant's recommended (λ0, λ1, λ2) for the second-order differentiator.
 LEVANT_LAMBDAS = (1.1, 1.5, 2.0)
-
-
-@njit(inline="always")
-def _sig(x, p):
-    return math.copysign(abs(x) ** p, x) if x != 0.0 else 0.0
 
 
 @njit(inline="always")
@@ -45,8 +41,8 @@ def red_step(kind, z, y, c0, c1, c2, h):
     z0 = z[0]
     z1 = z[1]
     z2 = z[2]
-    v0 = -c0 * _sig(z0 - y, 2.0 / 3.0) + z1
-    v1 = -c1 * _sig(z1 - v0, 0.5) + z2
+    v0 = -c0 * sig(z0 - y, 2.0 / 3.0) + z1
+    v1 = -c1 * sig(z1 - v0, 0.5) + z2
     d = z2 - v1
     v2 = -c2 * (1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0))
     if kind == TAYLOR:

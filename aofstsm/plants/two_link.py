@@ -34,9 +34,22 @@ M1, M2, I1, I2, L1, L2, G, GRAVITY_AS_PRINTED, DISTURBANCE_SCALE = range(N_PARAM
 
 
 @njit(inline="always")
-def mass_matrix(p, q, M):
-    """Inertia matrix M(q) (docs/model.md §1), written into ``M`` (2, 2)."""
-    m2l1l2c = p[M2] * p[L1] * p[L2] * math.cos(q[1])
+def joint_trig(q):
+    """(sin q1, cos q1, sin q2, cos q2): every angle function of the model derives from these.
+
+    They are the plant's only transcendental calls. Each sin/cos pair shares its argument and
+    sits in one block, so LLVM emits one ``sincos`` per joint: two calls per evaluation, where
+    the terms as printed (cos q2, sin q2, cos(q1 + q2), cos q1, sin 3q1, sin 2q2) took six, and
+    RK4 evaluates the terms four times a step.
+    """
+    q1 = q[0]
+    q2 = q[1]
+    return math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+
+
+@njit(inline="always")
+def _mass(p, c2, M):
+    m2l1l2c = p[M2] * p[L1] * p[L2] * c2
     m2l2sq = p[M2] * p[L2] * p[L2]
     M[0, 0] = (p[M1] + p[M2]) * p[L1] * p[L1] + m2l2sq + 2.0 * m2l1l2c + p[I1]
     M[0, 1] = m2l2sq + m2l1l2c
@@ -45,29 +58,69 @@ def mass_matrix(p, q, M):
 
 
 @njit(inline="always")
-def coriolis_times_qdot(p, q, qdot, out):
-    """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (docs/model.md §1)."""
-    h = p[M2] * p[L1] * p[L2] * math.sin(q[1])
+def _coriolis(p, s2, qdot, out):
+    h = p[M2] * p[L1] * p[L2] * s2
     out[0] = -h * (2.0 * qdot[0] * qdot[1] + qdot[1] * qdot[1])
     out[1] = h * qdot[0] * qdot[0]
 
 
 @njit(inline="always")
-def gravity(p, q, out):
-    """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (model §1)."""
+def _gravity(p, s1, c1, s2, c2, out):
     g = p[G]
-    c12 = math.cos(q[0] + q[1])
-    first = math.cos(q[1]) if p[GRAVITY_AS_PRINTED] != 0.0 else math.cos(q[0])
+    # cos(q1 + q2) by the addition theorem: absolute error a few ulp of 1, as cos of the
+    # rounded sum q1 + q2 has (tests/test_trig_identities.py).
+    c12 = c1 * c2 - s1 * s2
+    first = c2 if p[GRAVITY_AS_PRINTED] != 0.0 else c1
     out[0] = (p[M1] + p[M2]) * g * p[L1] * first + p[M2] * g * p[L2] * c12
     out[1] = p[M2] * g * p[L2] * c12
 
 
 @njit(inline="always")
+def _disturbance(p, s1, s2, c2, qdot, out):
+    scale = p[DISTURBANCE_SCALE]
+    # sin 3q1 = sin q1 (3 − 4 sin² q1) and sin 2q2 = 2 sin q2 cos q2: multiple-angle identities,
+    # absolute error a few ulp of 1 (tests/test_trig_identities.py).
+    sin3q1 = s1 * (3.0 - 4.0 * s1 * s1)
+    sin2q2 = 2.0 * s2 * c2
+    out[0] = scale * (0.5 * qdot[0] + sin3q1)
+    out[1] = scale * (1.3 * qdot[1] - sin2q2)
+
+
+@njit(inline="always")
+def mass_matrix(p, q, M):
+    """Inertia matrix M(q) (docs/model.md §1), written into ``M`` (2, 2)."""
+    _mass(p, math.cos(q[1]), M)
+
+
+@njit(inline="always")
+def coriolis_times_qdot(p, q, qdot, out):
+    """C(q, q̇) q̇ in the Euler–Lagrange form that belongs to the printed M (docs/model.md §1)."""
+    _coriolis(p, math.sin(q[1]), qdot, out)
+
+
+@njit(inline="always")
+def gravity(p, q, out):
+    """G(q): textbook form, or the paper's printed ``cos q2`` in the first term (model §1)."""
+    s1, c1, s2, c2 = joint_trig(q)
+    _gravity(p, s1, c1, s2, c2, out)
+
+
+@njit(inline="always")
 def disturbance(p, q, qdot, out):
     """The paper's disturbance d = [0.5 q̇1 + sin 3q1, 1.3 q̇2 − sin 2q2], scaled (model §1)."""
-    scale = p[DISTURBANCE_SCALE]
-    out[0] = scale * (0.5 * qdot[0] + math.sin(3.0 * q[0]))
-    out[1] = scale * (1.3 * qdot[1] - math.sin(2.0 * q[1]))
+    s1, c1, s2, c2 = joint_trig(q)
+    _disturbance(p, s1, s2, c2, qdot, out)
+
+
+@njit(inline="always")
+def _bias(p, s1, c1, s2, c2, qdot, out, work):
+    _coriolis(p, s2, qdot, out)
+    _gravity(p, s1, c1, s2, c2, work)
+    out[0] += work[0]
+    out[1] += work[1]
+    _disturbance(p, s1, s2, c2, qdot, work)
+    out[0] += work[0]
+    out[1] += work[1]
 
 
 @njit(inline="always")
@@ -76,21 +129,19 @@ def bias_forces(p, q, qdot, out, work):
 
     ``work`` is scratch of length 2, so that the step loop allocates nothing.
     """
-    coriolis_times_qdot(p, q, qdot, out)
-    gravity(p, q, work)
-    out[0] += work[0]
-    out[1] += work[1]
-    disturbance(p, q, qdot, work)
-    out[0] += work[0]
-    out[1] += work[1]
+    s1, c1, s2, c2 = joint_trig(q)
+    _bias(p, s1, c1, s2, c2, qdot, out, work)
 
 
 @njit(inline="always")
 def potential_energy(p, q):
-    """Potential energy for the textbook gravity (docs/model.md §1 energy check)."""
-    return (p[M1] + p[M2]) * p[G] * p[L1] * math.sin(q[0]) + p[M2] * p[G] * p[L2] * math.sin(
-        q[0] + q[1]
-    )
+    """Potential energy for the textbook gravity (docs/model.md §1 energy check).
+
+    sin(q1 + q2) by the addition theorem, from the same sines and cosines as :func:`gravity`.
+    """
+    s1, c1, s2, c2 = joint_trig(q)
+    s12 = s1 * c2 + c1 * s2
+    return (p[M1] + p[M2]) * p[G] * p[L1] * s1 + p[M2] * p[G] * p[L2] * s12
 
 
 # The plant contract (:mod:`aofstsm.family`).
@@ -104,9 +155,10 @@ def work_length(n):
 
 @njit(inline="always")
 def terms(p, q, qdot, M, bias, work):
-    """M(q) and C q̇ + G + d (the plant contract)."""
-    mass_matrix(p, q, M)
-    bias_forces(p, q, qdot, bias, work)
+    """M(q) and C q̇ + G + d (the plant contract), from one :func:`joint_trig` per call."""
+    s1, c1, s2, c2 = joint_trig(q)
+    _mass(p, c2, M)
+    _bias(p, s1, c1, s2, c2, qdot, bias, work)
 
 
 def pack(config):
