@@ -1,9 +1,11 @@
 """The plant, the paper's trajectory and sig derive their angle functions by identities (one
-sine and cosine per angle, docs/model.md §1); each must agree with the printed formula, written
-out here with ``math`` on the direct arguments, to a few ulp (absolute, in units of the term's
-own scale), on many random points."""
+sine and cosine per angle, docs/model.md §1). Each must agree with the formula as printed,
+written out here with ``math``, to a few ulp (absolute, in units of the term's own scale), on
+many random points; and sig, the super-twisting law and the differentiator with the arithmetic
+they replace, bit for bit."""
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -16,13 +18,40 @@ from aofstsm.observers import red
 from aofstsm.plants import two_link
 from aofstsm.trajectories import paper
 
-#: A few ulp of 1: each identity's absolute error over the direct formula's, seen up to ~4e-16.
-ULPS = 1e-14
+#: A few ulp of 1. The identities are seen within 7.8e-16 (sin 3q1) of the exactly-argued
+#: values below, and the printed formulas for |q| ≤ π within 8.9e-16 of those.
+ULPS = 2e-15
 RNG_POINTS = 2000
 
 
-def direct_terms(plant, q, qdot):
-    """M(q) and C q̇ + G + d exactly as printed (docs/model.md §1), every angle by its own call."""
+def _residual(exact, rounded):
+    """The rounding error of an argument: exact − rounded, to double precision."""
+    return float(exact - Fraction(rounded))
+
+
+def cos_of_sum(a, b, exact_argument):
+    """cos(a + b); with ``exact_argument`` to first order in the rounding of a + b."""
+    x = a + b
+    if not exact_argument:
+        return math.cos(x)
+    return math.cos(x) - math.sin(x) * _residual(Fraction(a) + Fraction(b), x)
+
+
+def sin_of_multiple(k, a, exact_argument):
+    """sin(k a); with ``exact_argument`` to first order in the rounding of k a."""
+    x = k * a
+    if not exact_argument:
+        return math.sin(x)
+    return math.sin(x) + math.cos(x) * _residual(Fraction(k) * Fraction(a), x)
+
+
+def printed_terms(plant, q, qdot, exact_argument=False):
+    """M(q), C q̇, G and d as printed (docs/model.md §1), every angle by its own call.
+
+    As written, ``cos(q1 + q2)`` and ``sin 3q1`` are taken of a rounded argument: off by up to
+    ulp(3 |q1|) / 2 ≈ 1.4e-14 for |q1| near 50, where the identities stay within a few ulp of 1.
+    ``exact_argument`` corrects that rounding, the reference for large angles.
+    """
     m1, m2, I1, I2, l1, l2, g = plant.m1, plant.m2, plant.I1, plant.I2, plant.l1, plant.l2, plant.g
     c2 = math.cos(q[1])
     m12 = m2 * l2**2 + m2 * l1 * l2 * c2
@@ -31,12 +60,12 @@ def direct_terms(plant, q, qdot):
     )
     h = m2 * l1 * l2 * math.sin(q[1])
     coriolis = np.array([-h * (2 * qdot[0] * qdot[1] + qdot[1] ** 2), h * qdot[0] ** 2])
-    c12 = math.cos(q[0] + q[1])
+    c12 = cos_of_sum(q[0], q[1], exact_argument)
     first = math.cos(q[1]) if plant.gravity == "as_printed" else math.cos(q[0])
     G = np.array([(m1 + m2) * g * l1 * first + m2 * g * l2 * c12, m2 * g * l2 * c12])
-    d = plant.disturbance_scale * np.array(
-        [0.5 * qdot[0] + math.sin(3 * q[0]), 1.3 * qdot[1] - math.sin(2 * q[1])]
-    )
+    sin3q1 = sin_of_multiple(3.0, q[0], exact_argument)
+    sin2q2 = sin_of_multiple(2.0, q[1], exact_argument)
+    d = plant.disturbance_scale * np.array([0.5 * qdot[0] + sin3q1, 1.3 * qdot[1] - sin2q2])
     return M, coriolis, G, d
 
 
@@ -48,21 +77,21 @@ def random_states(seed, q_range):
 
 
 @pytest.mark.parametrize("gravity_form", ["textbook", "as_printed"])
-@pytest.mark.parametrize("q_range", [math.pi, 50.0])
-def test_plant_terms_equal_the_printed_formulas(gravity_form, q_range):
+@pytest.mark.parametrize(
+    ("q_range", "exact_argument"), [(math.pi, False), (math.pi, True), (50.0, True)]
+)
+def test_plant_terms_equal_the_printed_formulas(gravity_form, q_range, exact_argument):
     plant = PlantConfig(gravity=gravity_form)
     p = plant_row(plant)
     M, bias, work = np.empty((2, 2)), np.empty(2), np.empty(two_link.work_length(2))
     G, d = np.empty(2), np.empty(2)
+    coefficient = (plant.m1 + plant.m2) * plant.g * plant.l1 + plant.m2 * plant.g * plant.l2
     worst = 0.0
     for q, qdot in zip(*random_states(1, q_range), strict=True):
-        M_ref, c_ref, G_ref, d_ref = direct_terms(plant, q, qdot)
+        M_ref, c_ref, G_ref, d_ref = printed_terms(plant, q, qdot, exact_argument)
         two_link.terms(p, q, qdot, M, bias, work)
-        # The angle-free parts are the same arithmetic: only the trig identities differ.
-        scale = np.abs(M_ref).max()
-        np.testing.assert_allclose(M, M_ref, rtol=0, atol=ULPS * scale)
+        np.testing.assert_allclose(M, M_ref, rtol=0, atol=ULPS * np.abs(M_ref).max())
         # Every bias term is a coefficient times a sine or cosine (≤ 1), plus the q̇ parts.
-        coefficient = (plant.m1 + plant.m2) * plant.g * plant.l1 + plant.m2 * plant.g * plant.l2
         scale = coefficient + np.abs(c_ref).max() + 1.3 * np.abs(qdot).max() + 1.0
         np.testing.assert_allclose(bias, c_ref + G_ref + d_ref, rtol=0, atol=ULPS * scale)
         two_link.gravity(p, q, G)
@@ -96,7 +125,10 @@ def test_potential_energy_equals_the_printed_formula():
     m1, m2, l1, l2, g = plant.m1, plant.m2, plant.l1, plant.l2, plant.g
     scale = (m1 + m2) * g * l1 + m2 * g * l2
     for q, _ in zip(*random_states(3, 50.0), strict=True):
-        ref = (m1 + m2) * g * l1 * math.sin(q[0]) + m2 * g * l2 * math.sin(q[0] + q[1])
+        # Exactly argued, as in printed_terms: the rounding of q1 + q2 is 7e-15 near |q| = 100.
+        x = q[0] + q[1]
+        s12 = math.sin(x) + math.cos(x) * _residual(Fraction(q[0]) + Fraction(q[1]), x)
+        ref = (m1 + m2) * g * l1 * math.sin(q[0]) + m2 * g * l2 * s12
         assert abs(two_link.potential_energy(p, q) - ref) <= ULPS * scale
 
 
