@@ -67,8 +67,8 @@ def _coriolis(p, s2, qdot, out):
 @njit(inline="always")
 def _gravity(p, s1, c1, s2, c2, out):
     g = p[G]
-    # cos(q1 + q2) by the addition theorem: absolute error a few ulp of 1, as cos of the
-    # rounded sum q1 + q2 has (tests/test_trig_identities.py).
+    # cos(q1 + q2) by the addition theorem: within a few ulp of 1 of the exact value, where cos
+    # of the rounded sum is off by up to ulp(q1 + q2) / 2 (tests/test_trig_identities.py).
     c12 = c1 * c2 - s1 * s2
     first = c2 if p[GRAVITY_AS_PRINTED] != 0.0 else c1
     out[0] = (p[M1] + p[M2]) * g * p[L1] * first + p[M2] * g * p[L2] * c12
@@ -78,8 +78,8 @@ def _gravity(p, s1, c1, s2, c2, out):
 @njit(inline="always")
 def _disturbance(p, s1, s2, c2, qdot, out):
     scale = p[DISTURBANCE_SCALE]
-    # sin 3q1 = sin q1 (3 − 4 sin² q1) and sin 2q2 = 2 sin q2 cos q2: multiple-angle identities,
-    # absolute error a few ulp of 1 (tests/test_trig_identities.py).
+    # sin 3q1 = sin q1 (3 − 4 sin² q1) and sin 2q2 = 2 sin q2 cos q2, within a few ulp of 1 of
+    # the exact values; sin(3.0 * q1) is off by up to ulp(3 q1) / 2 (its argument's rounding).
     sin3q1 = s1 * (3.0 - 4.0 * s1 * s1)
     sin2q2 = 2.0 * s2 * c2
     out[0] = scale * (0.5 * qdot[0] + sin3q1)
