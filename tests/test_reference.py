@@ -47,8 +47,15 @@ def test_unchanged_to_rounding(results, name):
     # SOE's fit itself changed since (a wider rate grid and another least-squares solver, far
     # closer to the direct sum: docs/model.md §5), so its families agree to the old fit's
     # accuracy, not to rounding: ~1e-6 in the memory, amplified to 5e-5 by the end of the
-    # unstable planar3 OF run. Every other family compares to rounding.
-    rtol = 1e-4 if r.config.memory.kind == "soe" else 1e-12
+    # unstable planar3 OF run. Every other family compares to rounding as the closed loop
+    # carries it: the two-link plant and the paper trajectory now take sin/cos of sums and
+    # multiples by identities (tests/test_trig_identities.py: within 2e-15 of the printed
+    # formulas), and the loop carries those 1e-16 differences to ≤ 3e-10 relative in small
+    # metrics of converging runs, and to 3e-9 in a run that diverges (its state reaches 1e5).
+    if r.config.memory.kind == "soe":
+        rtol = 1e-4
+    else:
+        rtol = 1e-8 if r.status == "diverged" else 1e-9
     assert r.status == str(REF[f"{name}/status"])
     assert r.t_stop == pytest.approx(float(REF[f"{name}/t_stop"]), abs=1e-12)
     # The reference's "after" metrics are NaN where its runs were shorter than the 1 s transient
