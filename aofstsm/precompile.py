@@ -15,7 +15,7 @@ Only the package's own members are compiled this way: a user's member may live w
 process cannot import it (a test module, ``__main__``), so its kernel compiles in-process.
 Set ``AOFSTSM_PRECOMPILE=0`` to compile everything in-process.
 
-Child: ``python -m aofstsm.precompile FILE`` (FILE: a pickled ``(Members, RunConfig)``).
+Child: ``python -c`` :data:`CHILD` ``FILE`` (FILE: a pickled ``(Members, RunConfig)``).
 """
 
 from __future__ import annotations
@@ -30,6 +30,12 @@ import threading
 
 from aofstsm import family
 from aofstsm.kernels import codegen
+
+#: The child's program: compile (and so cache) the kernel of the pickled members and config.
+CHILD = (
+    "import pickle, sys; from aofstsm.engine import ensure_compiled; "
+    "members, config = pickle.load(open(sys.argv[1], 'rb')); ensure_compiled(config, members)"
+)
 
 _lock = threading.Lock()
 _jobs: dict[codegen.Members, dict] = {}
@@ -104,7 +110,7 @@ def _run_child(job: dict, slots: threading.Semaphore) -> None:
         env["AOFSTSM_PRECOMPILE"] = "0"
         with _lock:
             job["process"] = subprocess.Popen(
-                [sys.executable, "-m", "aofstsm.precompile", path],
+                [sys.executable, "-c", CHILD, path],
                 env=env,
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
@@ -138,15 +144,3 @@ def _stop_children() -> None:
         process = job.get("process")
         if process is not None and process.poll() is None:
             process.kill()
-
-
-def _child(path: str) -> None:
-    from aofstsm.engine import ensure_compiled
-
-    with open(path, "rb") as fh:
-        members, config = pickle.load(fh)
-    ensure_compiled(config, members)
-
-
-if __name__ == "__main__":
-    _child(sys.argv[1])

@@ -26,17 +26,16 @@ ROOT = Path(os.environ.get("AOFSTSM_ROOT", Path(__file__).resolve().parents[1]))
 
 #: name → dotted-path changes of RunConfig (plant presets by file name under conf/plant).
 VARIANTS = {
-    "sf_full (default)": {},
-    "of_noise_soe": {"observer.feedback": "output", "noise.power": 4e-8, "memory.kind": "soe"},
-    "of_noise_full": {"observer.feedback": "output", "noise.power": 4e-8},
+    "sf_soe (default)": {},
+    "of_noise_soe": {"observer.feedback": "output", "noise.power": 4e-8},
+    "sf_full": {"memory.kind": "full"},
     "sf_window": {"memory.kind": "window"},
-    "fonftsm_sf_full": {"controller.kind": "fonftsm"},
+    "fonftsm_sf_soe": {"controller.kind": "fonftsm"},
     "planar3_sf_soe": {
         "plant": "planar3",
         "trajectory.kind": "sines",
         "trajectory.offset": [0.3, -0.4, 0.2],
         "controller.N": [1.99, 0.398, 0.035],
-        "memory.kind": "soe",
     },
 }
 

@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    python -m benchmarks.run            # the full suite, writes benchmarks/results/
+    python -m benchmarks.run            # the full suite, into a new temporary folder
+    python -m benchmarks.run --out benchmarks/results   # regenerate the committed results
     python -m benchmarks.run --smoke    # tiny sizes (what the test suite runs)
     python -m benchmarks.run --wait-idle 600   # on a shared machine: start when it is idle
 
@@ -711,13 +712,13 @@ def wait_for_idle(max_wait: float, threshold: float = 0.95) -> float:
 
 
 def default_out(smoke: bool) -> Path:
-    """Where results go without ``--out``: the committed ``benchmarks/results/`` for a full run;
-    a new temporary directory for ``--smoke`` (tiny sizes must never overwrite real numbers)."""
-    if smoke:
-        import tempfile
+    """Where results go without ``--out``: a new temporary directory, full run or ``--smoke``
+    (a rerun never overwrites the committed ``benchmarks/results/``; regenerate them with
+    ``--out benchmarks/results``)."""
+    import tempfile
 
-        return Path(tempfile.mkdtemp(prefix="aofstsm-bench-smoke-"))
-    return ROOT / "benchmarks" / "results"
+    prefix = "aofstsm-bench-smoke-" if smoke else "aofstsm-bench-"
+    return Path(tempfile.mkdtemp(prefix=prefix))
 
 
 def run(
@@ -807,7 +808,7 @@ def main(argv=None) -> None:
         "--out",
         type=Path,
         default=None,
-        help="results folder (default: benchmarks/results; with --smoke a temporary folder)",
+        help="results folder (default: a new temporary folder; benchmarks/results to regenerate)",
     )
     parser.add_argument(
         "--wait-idle",

@@ -1,5 +1,5 @@
-"""``python -m benchmarks.run --smoke`` writes to a temporary directory unless ``--out`` is
-given: tiny-size numbers must never overwrite the committed ``benchmarks/results/``."""
+"""``python -m benchmarks.run`` (``--smoke`` or not) writes to a temporary directory unless
+``--out`` is given: a rerun never overwrites the committed ``benchmarks/results/``."""
 
 from pathlib import Path
 
@@ -36,4 +36,9 @@ def test_smoke_with_out_writes_there(monkeypatch, tmp_path, capsys):
     _stub_suite(monkeypatch)
     bench.main(["--smoke", "--out", str(tmp_path / "here")])
     assert (tmp_path / "here" / "results.json").is_file()
-    assert bench.default_out(False) == ROOT / "benchmarks" / "results"
+
+
+def test_a_full_run_without_out_leaves_the_committed_results_alone():
+    out = bench.default_out(False)
+    assert out.is_dir() and not any(out.iterdir())
+    assert ROOT not in out.resolve().parents

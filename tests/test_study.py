@@ -5,8 +5,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+import aofstsm
 from aofstsm.results import load
-from aofstsm.study import expand_study, run_study
+from aofstsm.study import drawing, expand_study, run_study
 from aofstsm.study import figures as fig_module
 from aofstsm.study.report import PICTURE_TOL, claim1, claim3, picture
 from aofstsm.study.runner import MD_COLUMNS, TABLE_METRICS, markdown_table
@@ -56,11 +57,31 @@ def paper_run(tmp_path_factory, compiled):
         return original(fig, path)
 
     fig_module._save = capture
+    workers, drawing.WORKERS = drawing.WORKERS, 0  # figures drawn here, where capture sees them
     try:
         outcome = run_study("paper", SHORT, out, log=lambda *_: None)
     finally:
         fig_module._save = original
+        drawing.WORKERS = workers
     return out, outcome, dict(captured)
+
+
+def test_a_worker_draws_the_figures_a_study_announces(tmp_path, compiled):
+    runs = expand_study("figs3_5_clean", SHORT)
+    results = list(aofstsm.simulate_batch([r.config for r in runs]))
+    here = drawing.draw("torque", runs, results, tmp_path / "here", "t", path=tmp_path / "here")
+    with drawing.figure_worker():
+        announced = drawing.draw(
+            "torque", runs, results, tmp_path / "there", "t", path=tmp_path / "there"
+        )
+        assert drawing._state["pool"] is not None
+    assert [p.suffix for p in announced] == [p.suffix for p in here] == [".png", ".pdf"]
+    for a, b in zip(here, announced, strict=True):
+        assert b.is_file() and b.stat().st_size > 0
+        assert b.read_bytes()[:4] == a.read_bytes()[:4]  # same formats: PNG, PDF
+    # A figure that fails in the worker fails the block, as it would in-process.
+    with pytest.raises(IndexError), drawing.figure_worker():
+        drawing.draw("torque", runs[:0], results[:0], tmp_path / "x", "t", path=tmp_path / "x")
 
 
 def test_paper_study_writes_every_file(paper_run):

@@ -5,7 +5,7 @@ about 1 s; the paper study draws 17, about half its run time once its kernels ar
 Inside :func:`figure_worker` (a study with parts), :func:`draw` hands each figure to one worker
 process and returns at once with the paths the figure will have; the block's end waits for
 every figure and raises the first drawing error. Outside it, :func:`draw` draws in-process.
-A machine with one core draws in-process too.
+A machine with one core draws in-process too, and so does ``WORKERS = 0``.
 """
 
 from __future__ import annotations
@@ -15,6 +15,9 @@ import os
 from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
+
+#: Worker processes of :func:`figure_worker` (at most; one per core). 0: draw in-process.
+WORKERS = 2
 
 _state: dict = {"pool": None, "futures": []}
 
@@ -40,11 +43,12 @@ def draw(kind: str, *args, path: Path) -> list[Path]:
 def figure_worker():
     """Within the block, :func:`draw` draws in a worker process (re-entrant: an inner block
     uses the outer one's worker)."""
-    if _state["pool"] is not None or (os.cpu_count() or 1) < 2:
+    cores = os.cpu_count() or 1
+    if _state["pool"] is not None or WORKERS < 1 or cores < 2:
         yield
         return
+    workers = min(WORKERS, cores)
     # spawn, not fork: this process holds threads (the kernel's, the compile launcher's).
-    workers = min(2, os.cpu_count() or 1)
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     _state["pool"], _state["futures"] = pool, []
     try:
