@@ -1,0 +1,64 @@
+"""Kernels planned up front compile in child processes and load from the cache here
+(aofstsm.precompile), in a fresh process with an empty cache, as a new install would."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = r"""
+import json, sys
+from aofstsm import RunConfig, engine, precompile, simulate_batch
+from aofstsm.kernels import codegen
+if sys.argv[1] == "fail":
+    precompile.CHILD = "import sys; sys.exit(3)"
+soe = RunConfig(T=0.05)
+window = soe.replace(**{"memory.kind": "window"})
+engine.plan_kernels([soe, window])
+jobs = {m.memory: j for m, j in precompile._jobs.items()}
+batch = simulate_batch([soe, window])
+child = jobs[1]
+child["done"].wait()
+window_kernel = codegen.loaded_cover(engine.members(window))
+print(json.dumps(dict(
+    queued=sorted(jobs),
+    status=[r.status for r in batch],
+    child_rc=child["process"].returncode,
+    window_from_cache=engine._compile_info[window_kernel].from_cache,
+    soe_from_cache=engine._compile_info[codegen.loaded_cover(engine.members(soe))].from_cache,
+)))
+"""
+
+
+def _run(tmp_path, mode):
+    env = dict(
+        os.environ,
+        NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+        AOFSTSM_KERNEL_DIR=str(tmp_path / "kernels"),
+        AOFSTSM_PRECOMPILE="1",
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", SCRIPT, mode], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
+def test_the_second_planned_kernel_compiles_in_a_child_and_loads_from_the_cache(tmp_path):
+    out = _run(tmp_path, "ok")
+    # The first kernel (SOE) is needed first and compiles here; the window one in a child.
+    assert out["queued"] == [1]
+    assert out["child_rc"] == 0
+    assert out["soe_from_cache"] is False and out["window_from_cache"] is True
+    assert out["status"] == ["ok", "ok"]
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
+def test_a_child_that_fails_costs_only_its_time(tmp_path):
+    out = _run(tmp_path, "fail")
+    assert out["queued"] == [1] and out["child_rc"] == 3
+    assert out["window_from_cache"] is False  # compiled here instead
+    assert out["status"] == ["ok", "ok"]
