@@ -16,7 +16,7 @@ from aofstsm.engine import call_kernel, kernel_args
 
 OF_NOISE = {"observer.feedback": "output", "noise.power": 4e-8}
 VARIANTS = {
-    "sf_full_T10": {"T": 10.0},
+    "sf_full_T10": {"T": 10.0, "memory.kind": "full"},
     "of_noise_soe_T10": {"T": 10.0, **OF_NOISE, "memory.kind": "soe"},
     "of_noise_window_T10": {"T": 10.0, **OF_NOISE, "memory.kind": "window"},
     "fonftsm_sf_soe_T10": {"T": 10.0, "controller.kind": "fonftsm", "memory.kind": "soe"},
