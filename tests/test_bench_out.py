@@ -10,12 +10,21 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _stub_suite(monkeypatch):
     """The harness around the measurements, with every measurement stubbed out."""
-    for name in ("bench_single", "bench_batch", "bench_numpy", "bench_startup"):
+    for name in (
+        "bench_single",
+        "bench_batch",
+        "bench_numpy",
+        "bench_startup",
+        "bench_default_speed",
+        "bench_peers",
+        "bench_memory_accuracy",
+    ):
         monkeypatch.setattr(bench, name, lambda *a, **k: [])
     monkeypatch.setattr(bench, "bench_horizon", lambda *a, **k: ([], []))
     monkeypatch.setattr(bench, "bench_roofline", lambda *a, **k: [])
     monkeypatch.setattr(bench, "ensure_compiled", lambda: None)
     monkeypatch.setattr(bench, "format_table", lambda name, rows: f"## {name}")
+    monkeypatch.setattr(bench, "default_memory_summary", lambda tables: "")
     monkeypatch.setattr(bench, "machine", lambda: {"load_average": [0, 0, 0]})
     monkeypatch.setattr(bench, "plot_horizon", lambda rows, path: path.write_bytes(b"png"))
 
