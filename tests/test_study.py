@@ -57,12 +57,10 @@ def paper_run(tmp_path_factory, compiled):
         return original(fig, path)
 
     fig_module._save = capture
-    workers, drawing.WORKERS = drawing.WORKERS, 0  # figures drawn here, where capture sees them
-    try:
+    try:  # figure_workers=0 (the default): figures drawn here, where capture sees them
         outcome = run_study("paper", SHORT, out, log=lambda *_: None)
     finally:
         fig_module._save = original
-        drawing.WORKERS = workers
     return out, outcome, dict(captured)
 
 
@@ -70,7 +68,7 @@ def test_a_worker_draws_the_figures_a_study_announces(tmp_path, compiled):
     runs = expand_study("figs3_5_clean", SHORT)
     results = list(aofstsm.simulate_batch([r.config for r in runs]))
     here = drawing.draw("torque", runs, results, tmp_path / "here", "t", path=tmp_path / "here")
-    with drawing.figure_worker():
+    with drawing.figure_worker(2):
         announced = drawing.draw(
             "torque", runs, results, tmp_path / "there", "t", path=tmp_path / "there"
         )
@@ -80,7 +78,7 @@ def test_a_worker_draws_the_figures_a_study_announces(tmp_path, compiled):
         assert b.is_file() and b.stat().st_size > 0
         assert b.read_bytes()[:4] == a.read_bytes()[:4]  # same formats: PNG, PDF
     # A figure that fails in the worker fails the block, as it would in-process.
-    with pytest.raises(IndexError), drawing.figure_worker():
+    with pytest.raises(IndexError), drawing.figure_worker(2):
         drawing.draw("torque", runs[:0], results[:0], tmp_path / "x", "t", path=tmp_path / "x")
 
 

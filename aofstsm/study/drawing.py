@@ -2,10 +2,13 @@
 
 Drawing and saving a figure (PNG and PDF, constrained layout, 1e4-sample time series) takes
 about 1 s; the paper study draws 17, about half its run time once its kernels are cached.
-Inside :func:`figure_worker` (a study with parts), :func:`draw` hands each figure to one worker
-process and returns at once with the paths the figure will have; the block's end waits for
-every figure and raises the first drawing error. Outside it, :func:`draw` draws in-process.
-A machine with one core draws in-process too, and so does ``WORKERS = 0``.
+Inside :func:`figure_worker` (the CLI's study with parts), :func:`draw` hands each figure to a
+worker process and returns at once with the paths the figure will have; the block's end waits
+for every figure and raises the first drawing error. Outside it, :func:`draw` draws in-process.
+The workers are *spawned*, so the main module is imported again in them: the CLI's is guarded,
+a user's script calling :func:`aofstsm.study.run_study` with ``figure_workers`` must guard its
+top level with ``if __name__ == "__main__":`` (as multiprocessing requires). A machine with one
+core draws in-process.
 """
 
 from __future__ import annotations
@@ -15,9 +18,6 @@ import os
 from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
-
-#: Worker processes of :func:`figure_worker` (at most; one per core). 0: draw in-process.
-WORKERS = 2
 
 _state: dict = {"pool": None, "futures": []}
 
@@ -40,14 +40,14 @@ def draw(kind: str, *args, path: Path) -> list[Path]:
 
 
 @contextmanager
-def figure_worker():
-    """Within the block, :func:`draw` draws in a worker process (re-entrant: an inner block
-    uses the outer one's worker)."""
+def figure_worker(workers: int = 2):
+    """Within the block, :func:`draw` draws in up to ``workers`` worker processes (at most one
+    per core; 0: in-process). Re-entrant: an inner block uses the outer one's workers."""
     cores = os.cpu_count() or 1
-    if _state["pool"] is not None or WORKERS < 1 or cores < 2:
+    if _state["pool"] is not None or workers < 1 or cores < 2:
         yield
         return
-    workers = min(WORKERS, cores)
+    workers = min(workers, cores)
     # spawn, not fork: this process holds threads (the kernel's, the compile launcher's).
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     _state["pool"], _state["futures"] = pool, []

@@ -69,12 +69,16 @@ def run_study(
     log=print,
     before_compile=None,
     memory_budget: int | None = None,
+    figure_workers: int = 0,
 ) -> StudyOutcome:
     """Run study ``name`` (a ``conf/experiment/`` preset) and write its files under
     ``output_dir``: the runs as a Parquet dataset (``summary/``, and ``timeseries/`` when figures
     need it; :mod:`aofstsm.dataset`), ``table.parquet``, ``table.md`` and figures as PNG + PDF.
 
-    ``overrides`` (Hydra grammar, e.g. ``["T=2"]``) apply to every run.
+    ``overrides`` (Hydra grammar, e.g. ``["T=2"]``) apply to every run. ``figure_workers``: a
+    study with parts draws its figures in that many worker processes while the next part runs
+    (:mod:`aofstsm.study.drawing`; the calling script must then guard its top level with
+    ``if __name__ == "__main__":``); the CLI uses 2, 0 draws in this process.
     """
     output_dir = Path(output_dir)
     settings = study_settings(name, overrides)
@@ -87,7 +91,7 @@ def run_study(
         # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
         leaves = [s for s in settings["include"] if not study_settings(s, overrides).get("include")]
         plan_kernels(r.config for sub in leaves for r in expand_study(sub, overrides))
-        with drawing.figure_worker():  # figures drawn while the next part runs
+        with drawing.figure_worker(figure_workers):  # figures drawn while the next part runs
             children = [
                 run_study(
                     sub, overrides, output_dir / sub, threads, log, before_compile, memory_budget
@@ -181,6 +185,7 @@ def run_study_job(
         log=out,
         before_compile=lambda: announce_compile(out),
         memory_budget=memory_budget,
+        figure_workers=2,
     )
     out(ready_line(ensure_compiled()))
     table = outcome.table
