@@ -21,6 +21,7 @@ Child: ``python -c`` :data:`CHILD` ``FILE`` (FILE: a pickled ``(Members, RunConf
 from __future__ import annotations
 
 import atexit
+import contextlib
 import os
 import pickle
 import subprocess
@@ -101,6 +102,7 @@ def _launch() -> None:
 
 
 def _run_child(job: dict, slots: threading.Semaphore) -> None:
+    path = None
     try:
         fd, path = tempfile.mkstemp(prefix="aofstsm-precompile-", suffix=".pkl")
         with os.fdopen(fd, "wb") as fh:
@@ -117,10 +119,12 @@ def _run_child(job: dict, slots: threading.Semaphore) -> None:
                 stderr=subprocess.DEVNULL,
             )
         job["process"].wait()
-        os.unlink(path)
     except OSError:
         pass  # no child: the kernel compiles in-process
     finally:
+        if path is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(path)
         job["done"].set()
         slots.release()
 
