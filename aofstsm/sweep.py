@@ -255,6 +255,12 @@ def run_sweep(
                 max_chunk_bytes,
             )
             chunks.extend(rids[i : i + size] for i in range(0, len(rids), size))
+        if isinstance(executor, LocalExecutor) and groups:
+            # One kernel per (trajectory, plant, memory kind) for the whole sweep, and those not
+            # cached compile in parallel (aofstsm.precompile) while the first group runs.
+            from aofstsm.engine import plan_kernels
+
+            plan_kernels(by_run[rids[0]][0][0].config for rids in groups.values())
 
         def write(rid, result, now):
             for job, num in by_run.pop(rid):

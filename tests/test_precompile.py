@@ -9,16 +9,22 @@ import sys
 import pytest
 
 SCRIPT = r"""
-import json, sys
+import json, sys, tempfile
 from aofstsm import RunConfig, engine, precompile, simulate_batch
 from aofstsm.kernels import codegen
+from aofstsm.sweep import Job, run_sweep
 if sys.argv[1] == "fail":
     precompile.CHILD = "import sys; sys.exit(3)"
 soe = RunConfig(T=0.05)
 window = soe.replace(**{"memory.kind": "window"})
-engine.plan_kernels([soe, window])
+if sys.argv[1] == "sweep":  # a --multirun's launcher: the sweep plans its kernels itself
+    report = run_sweep([Job(0, [], config=soe), Job(1, [], config=window)], tempfile.mkdtemp(),
+                       progress="off")
+    batch = [type("R", (), {"status": s})() for s in ("ok",) * report.ok]
+else:
+    engine.plan_kernels([soe, window])
+    batch = simulate_batch([soe, window])
 jobs = {m.memory: j for m, j in precompile._jobs.items()}
-batch = simulate_batch([soe, window])
 child = jobs[1]
 child["done"].wait()
 window_kernel = codegen.loaded_cover(engine.members(window))
@@ -61,4 +67,12 @@ def test_a_child_that_fails_costs_only_its_time(tmp_path):
     out = _run(tmp_path, "fail")
     assert out["queued"] == [1] and out["child_rc"] == 3
     assert out["window_from_cache"] is False  # compiled here instead
+    assert out["status"] == ["ok", "ok"]
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
+def test_a_sweep_over_member_sets_compiles_them_in_parallel(tmp_path):
+    out = _run(tmp_path, "sweep")
+    assert out["queued"] == [1] and out["child_rc"] == 0
+    assert out["window_from_cache"] is True
     assert out["status"] == ["ok", "ok"]

@@ -283,7 +283,8 @@ _planned: list[Members] = []
 def plan(members: Members) -> None:
     """Announce that this process will need ``members``: a smaller set it covers, needed first,
     uses its kernel instead of compiling one of its own."""
-    _planned.append(members)
+    if members not in _planned:
+        _planned.append(members)
 
 
 def loaded_cover(members: Members) -> Members:
