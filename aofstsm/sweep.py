@@ -255,7 +255,7 @@ def run_sweep(
                 max_chunk_bytes,
             )
             chunks.extend(rids[i : i + size] for i in range(0, len(rids), size))
-        if isinstance(executor, LocalExecutor) and groups:
+        if executor.name == "local" and groups:  # (the launcher wraps its executor)
             # One kernel per (trajectory, plant, memory kind) for the whole sweep, and those not
             # cached compile in parallel (aofstsm.precompile) while the first group runs.
             from aofstsm.engine import plan_kernels

@@ -17,10 +17,21 @@ if sys.argv[1] == "fail":
     precompile.CHILD = "import sys; sys.exit(3)"
 soe = RunConfig(T=0.05)
 window = soe.replace(**{"memory.kind": "window"})
-if sys.argv[1] == "sweep":  # a --multirun's launcher: the sweep plans its kernels itself
+if sys.argv[1] == "sweep":  # the sweep plans its kernels itself
     report = run_sweep([Job(0, [], config=soe), Job(1, [], config=window)], tempfile.mkdtemp(),
                        progress="off")
     batch = [type("R", (), {"status": s})() for s in ("ok",) * report.ok]
+elif sys.argv[1] == "cli":  # a --multirun through the batch launcher, in this process
+    from aofstsm.cli import main
+    from aofstsm.results import load
+    sweep_dir = tempfile.mkdtemp()
+    sys.argv = ["aofstsm", "-m", "memory.kind=soe,window", "T=0.05", "output=summary",
+                f"hydra.sweep.dir={sweep_dir}"]
+    try:
+        main()
+    except SystemExit as exit:
+        assert not exit.code, exit.code
+    batch = [type("R", (), {"status": s})() for s in load(sweep_dir)["status"]]
 else:
     engine.plan_kernels([soe, window])
     batch = simulate_batch([soe, window])
@@ -71,8 +82,9 @@ def test_a_child_that_fails_costs_only_its_time(tmp_path):
 
 
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
-def test_a_sweep_over_member_sets_compiles_them_in_parallel(tmp_path):
-    out = _run(tmp_path, "sweep")
+@pytest.mark.parametrize("how", ["sweep", "cli"])
+def test_a_sweep_over_member_sets_compiles_them_in_parallel(tmp_path, how):
+    out = _run(tmp_path, how)
     assert out["queued"] == [1] and out["child_rc"] == 0
     assert out["window_from_cache"] is True
     assert out["status"] == ["ok", "ok"]
