@@ -227,3 +227,12 @@ def test_picture_verdict_follows_the_numbers():
         "figs3_5_matched",
     )
     assert not calm["as intended"]["claim_holds"]  # FONFTSM chatters less: no picture
+
+
+@pytest.mark.parametrize("workers", [-1, 1.5, "2", True])
+def test_figure_workers_must_be_a_count(workers, tmp_path):
+    with pytest.raises(ValueError, match="figure_workers"), drawing.figure_worker(workers):
+        pass
+    with pytest.raises(ValueError, match="figure_workers"):
+        run_study("figs3_5_clean", SHORT, tmp_path, figure_workers=workers)
+    assert not any(tmp_path.iterdir())  # refused before anything was written

@@ -39,10 +39,17 @@ def draw(kind: str, *args, path: Path) -> list[Path]:
     return files
 
 
+def check_workers(workers) -> None:
+    """Refuse a ``figure_workers`` that is not a count (before any work starts)."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise ValueError(f"figure_workers = {workers!r} is not allowed: an integer >= 0")
+
+
 @contextmanager
 def figure_worker(workers: int = 2):
     """Within the block, :func:`draw` draws in up to ``workers`` worker processes (at most one
     per core; 0: in-process). Re-entrant: an inner block uses the outer one's workers."""
+    check_workers(workers)
     cores = os.cpu_count() or 1
     if _state["pool"] is not None or workers < 1 or cores < 2:
         yield

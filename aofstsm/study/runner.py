@@ -80,6 +80,7 @@ def run_study(
     (:mod:`aofstsm.study.drawing`; the calling script must then guard its top level with
     ``if __name__ == "__main__":``); the CLI uses 2, 0 draws in this process.
     """
+    drawing.check_workers(figure_workers)
     output_dir = Path(output_dir)
     settings = study_settings(name, overrides)
     if settings.get("kind") == "tuned_comparison":  # tunes, then compares (aofstsm.comparison)
