@@ -1,7 +1,9 @@
 """Shared test settings.
 
-NOTE: Numba's on-disk cache does not notice edits in another module; CI points NUMBA_CACHE_DIR
-at a fresh folder (see .ci/run). Developers editing kernels should do the same.
+Kernels are cached per source: the key covers every module a kernel imports and the toolchain
+(aofstsm/kernels/cache.py), so an edit anywhere in a kernel's imports recompiles it. CI still
+points NUMBA_CACHE_DIR at a fresh folder (see .ci/run), so that it times and tests cold
+compilation too.
 """
 
 import pytest
