@@ -11,7 +11,8 @@ FS = 1000.0
 
 def _sines(amplitudes, freqs, seconds=8.0, offset=0.0):
     t = np.arange(int(seconds * FS)) / FS
-    return offset + sum(a * np.sin(2 * np.pi * f * t) for a, f in zip(amplitudes, freqs))
+    waves = (a * np.sin(2 * np.pi * f * t) for a, f in zip(amplitudes, freqs, strict=True))
+    return offset + sum(waves)
 
 
 def test_two_sines_split_their_power_by_the_squares_of_their_amplitudes():
