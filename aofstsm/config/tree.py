@@ -21,7 +21,7 @@ from typing import Any
 from aofstsm import family
 from aofstsm.fractional import DEFINITIONS, MEMORY_KINDS
 from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
-from aofstsm.plants import PLANT_KINDS
+from aofstsm.plants import PLANT_KINDS, _nonideal
 from aofstsm.values import (  # noqa: F401 - re-exported: cfg.ConfigError, cfg._per_joint, ...
     MESSAGE_VALUE_CHARS,
     ConfigError,
@@ -109,6 +109,25 @@ class PlantConfig:
     disturbance_viscous: PerJoint = 0.0
     disturbance_amplitude: PerJoint = 0.0
     disturbance_frequency: PerJoint = 0.0
+    # Joint friction, both kinds (docs/model.md §14): F(q̇) = F_v q̇ + (F_c + (F_s − F_c)
+    # exp(−(q̇/v_s)²)) tanh(q̇/v_c), per joint; on top of a serial arm's motor friction.
+    #: F_v [N m s/rad], >= 0.
+    friction_viscous: PerJoint = 0.0
+    #: F_c [N m], >= 0.
+    friction_coulomb: PerJoint = 0.0
+    #: [F_s, v_s] (static level [N m], Stribeck velocity [rad/s]), one pair per joint, or None.
+    friction_stribeck: Sequence | None = None
+    #: v_c [rad/s] of tanh(q̇ / v_c); 0 = sign(q̇).
+    friction_smoothing: PerJoint = 0.01
+    #: A point mass [kg] at the tip of the last link (docs/model.md §14); 0 = none.
+    payload_mass: float = 0.0
+    #: The payload is picked up at this time [s] (absent before; 0 = from the start), in [0, T].
+    payload_time: float = 0.0
+    #: An external torque pulse added to the applied torque [N m], per joint ...
+    pulse_amplitude: PerJoint = 0.0
+    #: ... over [pulse_start, pulse_start + pulse_duration) [s]; pulse_start in [0, T].
+    pulse_start: float = 0.0
+    pulse_duration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -725,6 +744,7 @@ def validate(config: RunConfig) -> RunConfig:
             "noise.sample_time", nz.sample_time, f"a positive whole multiple of dt = {dt}"
         )
 
+    _check_plant_nonideal(config, n, T)
     _check_control_dt(config, dt)
     _check_actuator_sensor(config, n)
 
@@ -810,6 +830,23 @@ def _check_actuator_sensor(config: RunConfig, n: int) -> None:
         raise ConfigError(
             "sensor.delay", s.delay, f"< the run's {samples} control samples (T / control_dt)"
         )
+
+
+def _check_plant_nonideal(config: RunConfig, n: int, T: float) -> None:
+    """Friction, the payload and the pulse (docs/model.md §14): coefficients and the payload's
+    mass >= 0, the pickup and the pulse's start inside the run, [0, T]."""
+    p = config.plant
+    _nonideal.friction_rows(p, n)
+    m_p = _number("plant.payload_mass", p.payload_mass, low=0.0, low_open=False)
+    if m_p > 0.0 and not hasattr(_member("plant", p.kind), "with_payload"):
+        raise ConfigError(
+            "plant.payload_mass", p.payload_mass, f"0: plant.kind={p.kind} has no with_payload"
+        )
+    inside = dict(low=0.0, low_open=False, high=T, high_open=False)
+    _number("plant.payload_time", p.payload_time, **inside)
+    _nonideal.pulse_amplitudes(p, n)
+    _number("plant.pulse_start", p.pulse_start, **inside)
+    _number("plant.pulse_duration", p.pulse_duration, low=0.0, low_open=False)
 
 
 def _check_control_dt(config: RunConfig, dt: float) -> None:

@@ -28,6 +28,7 @@ from aofstsm.fractional.soe import soe_coeffs
 from aofstsm.kernels import batch, codegen, precompile
 from aofstsm.kernels import layout as L
 from aofstsm.noise import noise_sigma
+from aofstsm.plants import _nonideal
 
 log = logging.getLogger("aofstsm")
 
@@ -53,6 +54,18 @@ def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
     return family.resolve("plant", plant.kind).pack(cfg.RunConfig(plant=plant))
 
 
+def _kernel_plant_row(c: cfg.RunConfig, extended: bool) -> np.ndarray:
+    """The plant row a kernel reads: the member's own, or for a kernel that holds a plant
+    non-ideality the row extended with the payload's row, the pulse and the friction
+    (:mod:`aofstsm.plants._nonideal`'s layout, docs/model.md §14)."""
+    row = plant_row(c.plant)
+    if not extended:
+        return row
+    member = family.resolve("plant", c.plant.kind)
+    loaded = member.with_payload(row, float(c.plant.payload_mass))
+    return _nonideal.extend_row(row, loaded, c.plant, c.n_joints)
+
+
 def trajectory_rows(c: cfg.RunConfig) -> np.ndarray:
     """The run's (n, K) trajectory block (its member's ``pack``, or its declared PARAMS)."""
     tr = c.trajectory
@@ -73,6 +86,10 @@ def controller_rows(c: cfg.RunConfig) -> np.ndarray:
     return family.pack_params(member.PARAMS, source, prefix, c.n_joints)
 
 
+#: The plant's non-idealities, as :func:`aofstsm.plants._nonideal.flags` gives them.
+_EXTRAS = ("friction", "payload", "pulse")
+
+
 def members(c: cfg.RunConfig) -> codegen.Members:
     """The compile-time choices of ``c``'s own kernel."""
     return codegen.Members(
@@ -84,6 +101,7 @@ def members(c: cfg.RunConfig) -> codegen.Members:
         actuator=c.actuator.kind,
         sensor=c.sensor.kind,
         held=cfg.control_substeps(c) > 1,
+        **dict(zip(_EXTRAS, _nonideal.flags(c.plant, c.n_joints), strict=True)),
     )
 
 
@@ -138,6 +156,7 @@ def structure_key(c: cfg.RunConfig) -> tuple:
         c.actuator.kind,
         c.sensor.kind,
         cfg.control_substeps(c),
+        _nonideal.flags(c.plant, c.n_joints),
         c.memory.kind,
         c.memory.definition,
         c.memory.soe_terms if c.memory.kind == "soe" else 0,
@@ -208,7 +227,8 @@ def kernel_args(
     kernel = members(first) if kernel is None else kernel
     n = first.n_joints
     B = len(configs)
-    plant_params = np.empty((B, plant_row(first.plant).size))
+    extended = kernel.friction or kernel.payload or kernel.pulse
+    plant_params = np.empty((B, _kernel_plant_row(first, extended).size))
     blocks = [trajectory_rows(c) for c in configs]
     trajectory_params = np.zeros((B, n, max(b.shape[1] for b in blocks)))
     run_params = np.empty((B, len(L.RUN_PARAM_NAMES)))
@@ -231,7 +251,7 @@ def kernel_args(
         n_coeffs = 0
     memory_coeffs = np.zeros((B, n_coeffs))
     for r, c in enumerate(configs):
-        plant_params[r] = plant_row(c.plant)
+        plant_params[r] = _kernel_plant_row(c, extended)
         trajectory_params[r, :, : blocks[r].shape[1]] = blocks[r]
         ct = c.controller
         controller_params[r, :, : cblocks[r].shape[1]] = cblocks[r]
@@ -243,6 +263,9 @@ def kernel_args(
         run_params[r, L.R_TRANSIENT] = cfg.transient_of(c)
         run_params[r, L.R_CONVERGENCE_TOL] = c.metrics.convergence_tol
         run_params[r, L.R_DIVERGENCE_BOUND] = c.metrics.divergence_bound
+        run_params[r, L.R_PAYLOAD_TIME] = c.plant.payload_time
+        run_params[r, L.R_PULSE_START] = c.plant.pulse_start
+        run_params[r, L.R_PULSE_END] = c.plant.pulse_start + c.plant.pulse_duration
         run_ints[r, L.I_WINDOW] = budget.window_length(c)  # clamped to the steps
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed

@@ -57,10 +57,25 @@ class Members:
     sensor: str = "ideal"
     #: Whether the control period is a multiple m > 1 of dt (the torque held over m steps).
     held: bool = False
+    #: The plant's non-idealities the kernel holds code for (docs/model.md §14): joint
+    #: friction, a payload picked up at payload_time, an external torque pulse.
+    friction: bool = False
+    payload: bool = False
+    pulse: bool = False
 
     def fixed(self) -> tuple:
         """The choices a kernel cannot hold several of (one per kernel)."""
-        return (self.trajectory, self.plant, self.memory, self.actuator, self.sensor, self.held)
+        return (
+            self.trajectory,
+            self.plant,
+            self.memory,
+            self.actuator,
+            self.sensor,
+            self.held,
+            self.friction,
+            self.payload,
+            self.pulse,
+        )
 
     def covers(self, other: Members) -> bool:
         return (
@@ -213,7 +228,76 @@ def source(members: Members) -> str:
     text = _block(text, "model buffers", buffers, optional=True)
     text = _block(text, "model terms", terms, optional=True)
     text = _block(text, "model torque", torque, optional=True)
-    return HEADER + json.dumps(asdict(members)) + "\n" + text
+    text = _plant_blocks(text, members)
+    # The plant's non-idealities are named only when on: the default kernels' source stays as
+    # it was before they existed (so their cache files do too).
+    chosen = {k: v for k, v in asdict(members).items() if k not in _PLANT_EXTRAS or v}
+    return HEADER + json.dumps(chosen) + "\n" + text
+
+
+_PLANT_EXTRAS = ("friction", "payload", "pulse")
+_RK4 = "rk4_step(p, q, qdot, {tau}, h, kq, kv, qs, vs, M, work)"
+
+
+def _plant_blocks(text: str, members: Members) -> str:
+    """The ``friction``, ``payload``, ``plant buffers`` and ``plant step`` blocks (docs/model.md
+    §14): the plant row extended past the member's own (:mod:`aofstsm.plants._nonideal`'s
+    layout), read only by kernels that hold a non-ideality; the others get the plain RK4 step."""
+    imports, buffers, payload, friction = [], [], [], []
+    step = [_RK4.format(tau="tau")]
+    mod = "aofstsm.plants._nonideal"
+    if members.friction or members.payload or members.pulse:
+        imports.append(f"from {mod} import offsets as plant_offsets  # noqa: E402")
+        buffers.append("p_own, pulse_at, friction_at = plant_offsets(plant_params.shape[1], n)")
+    if members.friction:
+        imports.append(f"from {mod} import add_friction  # noqa: E402")
+        friction = ["add_friction(p, qdot, qddot)"]
+    if members.payload:
+        # The run's own copy of its row: the pickup overwrites it, never the caller's array.
+        buffers += [
+            "p = plant_params[r].copy()",
+            "payload_time = run_params[r, L.R_PAYLOAD_TIME]",
+            "picked = False",
+        ]
+        payload = [
+            "if not picked and t >= payload_time:",
+            "    for j in range(p_own):",
+            "        p[j] = plant_params[r, p_own + j]",
+            "    picked = True",
+        ]
+    if members.pulse:
+        buffers += [
+            "pulse_start = run_params[r, L.R_PULSE_START]",
+            "pulse_end = run_params[r, L.R_PULSE_END]",
+            "tau_pulsed = np.empty(n)",
+        ]
+        step = [
+            "plant_tau = tau",
+            "if pulse_start <= t < pulse_end:",
+            "    for i in range(n):",
+            "        tau_pulsed[i] = tau[i] + p[pulse_at + i]",
+            "    plant_tau = tau_pulsed",
+            _RK4.format(tau="plant_tau"),
+        ]
+    if imports:
+        # Beside the members' imports, before the first constant (the member imports block is
+        # gone by now: it was replaced with the actuator's and sensor's).
+        text, count = re.subn(
+            r"^MEMORY_KIND = ",
+            "".join(f"{x}\n" for x in imports) + "MEMORY_KIND = ",
+            text,
+            flags=re.M,
+        )
+        if count != 1:
+            raise RuntimeError("template constant MEMORY_KIND not found")
+    for name, lines in (
+        ("friction", friction),
+        ("plant buffers", buffers),
+        ("payload", payload),
+        ("plant step", step),
+    ):
+        text = _block(text, name, lines, optional=True)
+    return text
 
 
 def _actuator_sensor_blocks(text: str, members: Members) -> str:

@@ -127,6 +127,9 @@ def observer_advance(kind, p, state, y_i, h):
 def forward_dynamics(p, q, qdot, tau, qddot, M, work):
     """q̈ = M(q)⁻¹ (τ − C q̇ − G − d), written into ``qddot`` (docs/model.md §1, eq. 7)."""
     plant_terms(p, q, qdot, M, qddot, work)
+    # <friction>
+    # (a kernel with joint friction adds F(q̇) to the bias here, docs/model.md §14)
+    # </friction>
     for i in range(q.shape[0]):
         qddot[i] = tau[i] - qddot[i]
     cholesky_solve(M, qddot)
@@ -267,6 +270,10 @@ def simulate_run(
     # <actuator buffers>
     # (a kernel with a non-ideal actuator allocates tau_cmd, saturated and its state here)
     # </actuator buffers>
+    # <plant buffers>
+    # (a kernel with a payload or a pulse: its own copy of the plant row, the pickup time, the
+    # pulse's window and the pulsed torque here, docs/model.md §14)
+    # </plant buffers>
     # <model buffers>
     # (a kernel with a MODEL controller allocates model_M, model_bias, model_v here)
     # </model buffers>
@@ -285,6 +292,9 @@ def simulate_run(
         if k % L.STOP_POLL_STEPS == 0 and k > 0 and stop_flag[0] != 0:
             status = L.STATUS_INTERRUPTED
             break
+        # <payload>
+        # (a kernel with a payload: the row with it replaces the plant's at the first t >= t_p)
+        # </payload>
         # 1. Measurement, noise redrawn every noise_hold steps and held in between.
         if noise_sigma > 0.0 and k % noise_hold == 0:
             for i in range(n):
@@ -414,7 +424,9 @@ def simulate_run(
             status = L.STATUS_DIVERGED
             break
         # 7. Advance the plant (the observer advanced with its sample above).
+        # <plant step>
         rk4_step(p, q, qdot, tau, h, kq, kv, qs, vs, M, work)
+        # </plant step>
         # 8. Divergence: a result, not a crash.
         for i in range(n):
             if not (math.isfinite(q[i]) and math.isfinite(qdot[i]) and abs(q[i]) <= bound):

@@ -557,3 +557,32 @@ def pack(config):
         links,
         disturbance,
     )
+
+
+def with_payload(row, m_p):
+    """The row with a point mass ``m_p`` [kg] at the origin of the last link's frame (the tip
+    for standard DH; docs/model.md §14): the last link's mass, centre of mass and inertia about
+    it change by the parallel-axis theorem,
+
+        m' = m + m_p,   r' = m r / m',   I' = I + m |d|² 1 − m d dᵀ + m_p |r'|² 1 − m_p r' r'ᵀ
+
+    with d = r − r' (the tensor's entries Ixx Iyy Izz Ixy Iyz Ixz as stored)."""
+    import numpy as np
+
+    out = row.copy()
+    if m_p == 0.0:
+        return out
+    b = HEADER + JOINT_BLOCK * (int(row[H_N]) - 1)
+    m = row[b + J_M]
+    r = row[b + J_RX : b + J_RZ + 1]
+    m_new = m + m_p
+    r_new = m * r / m_new
+    d = r - r_new
+    shift = m * (d @ d * np.eye(3) - np.outer(d, d))
+    shift += m_p * (r_new @ r_new * np.eye(3) - np.outer(r_new, r_new))
+    out[b + J_M] = m_new
+    out[b + J_RX : b + J_RZ + 1] = r_new
+    tensor = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2))  # Ixx Iyy Izz Ixy Iyz Ixz
+    for col, (a, c) in zip(range(J_IXX, J_IXZ + 1), tensor, strict=True):
+        out[b + col] += shift[a, c]
+    return out

@@ -172,3 +172,11 @@ def pack(config):
     row[GRAVITY_AS_PRINTED] = 1.0 if plant.gravity == "as_printed" else 0.0
     row[DISTURBANCE_SCALE] = float(plant.disturbance_scale)
     return row
+
+
+def with_payload(row, m_p):
+    """The row with a point mass ``m_p`` [kg] at the tip of link 2 (docs/model.md §14): link 2
+    is itself a point mass at its tip (model §1), so the payload adds to it, m2 → m2 + m_p."""
+    out = row.copy()
+    out[M2] += m_p
+    return out
