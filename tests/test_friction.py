@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import aofstsm
-from aofstsm import RunConfig
+from aofstsm import ConfigError, RunConfig
 from aofstsm.cli import CONF_DIR
 from aofstsm.config.tree import load_arm
 from aofstsm.engine.run import call_kernel, kernel_args, members
@@ -129,3 +129,23 @@ def test_friction_slows_a_free_swing():
     e_free = energy_two_link(free.signal("q"), free.signal("qdot"))
     e_damped = energy_two_link(damped.signal("q"), damped.signal("qdot"))
     assert e_damped[-1] < e_free[-1] - 0.1
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "text"),
+    [
+        ("plant.friction_viscous", -0.1, ">= 0.0"),
+        ("plant.friction_coulomb", (0.1, -0.2), "plant.friction_coulomb[1]"),
+        ("plant.friction_smoothing", -0.01, ">= 0.0"),
+        ("plant.friction_stribeck", (0.5, 0.0), "> 0.0"),
+        ("plant.friction_stribeck", (-0.5, 0.1), ">= 0.0"),
+        ("plant.friction_stribeck", (0.5,), "[F_s, v_s]"),
+        ("plant.friction_stribeck", ((0.5, 0.1), (0.5, -0.1)), "plant.friction_stribeck[1][1]"),
+    ],
+)
+def test_bad_friction_is_refused_in_one_line(field, value, text):
+    with pytest.raises(ConfigError) as err:
+        aofstsm.validate(RunConfig().replace(**{field: value}))
+    message = str(err.value)
+    assert field in message and text in message
+    assert "\n" not in message
