@@ -605,7 +605,12 @@ def pack_params(params, source, prefix: str, n: int):
         name = prefix + p.name
         v = raw[p.name]
         rules = dict(low=p.low, high=p.high, low_open=p.low_open, high_open=p.high_open)
-        if p.size > 1:
+        if isinstance(p.default, bool):
+            # A switch (e.g. the super-twisting anti-windup): true or false, packed as 1.0 / 0.0.
+            if not isinstance(v, bool):
+                raise _config_error(name, v, "true or false")
+            columns.append([1.0 if v else 0.0] * n)
+        elif p.size > 1:
             rows = _sized_rows(name, v, n, p.size, rules)
             for c in range(p.size):
                 columns.append([rows[i][c] for i in range(n)])

@@ -189,6 +189,9 @@ class ControllerConfig:
     gamma: float = _DECLARED["gamma"].default
     #: ς̂(0) for AOFSTSM, or the fixed bound ς for OFSTSM; 3 values, or n rows of 3.
     sigma_hat0: Sequence = _DECLARED["sigma_hat0"].default
+    #: The super-twisting members (AOFSTSM, OFSTSM, STA): conditional integration of η while
+    #: the actuator falls short of the command (docs/model.md §6); false as in the paper.
+    anti_windup: bool = _DECLARED["anti_windup"].default
     #: FONFTSM only (a reconstruction, docs/model.md §6): exponent γ1 > 1 of its first surface term.
     gamma1: float = _DECLARED["gamma1"].default
     #: FONFTSM only: exponent 0 < γ2 < 1 of its second term; None = ν ("same as proposed").
@@ -681,6 +684,13 @@ def validate(config: RunConfig) -> RunConfig:
     _number("controller.beta", c.beta, low=0.0, high=1.0)
     # Every shared gain, whichever member reads it, by the rule its members declare.
     family.validate_params(_CONTROLLER_FIELDS, c, "controller.", n)
+    declared = {p.name for p in getattr(controller, "PARAMS", ())}
+    if c.anti_windup is True and "anti_windup" not in declared:
+        raise ConfigError(
+            "controller.anti_windup",
+            c.anti_windup,
+            f"false: controller.kind={c.kind} has no super-twisting integral to hold",
+        )
     _member_params("controller", controller, c, n)
 
     o = config.observer

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 from aofstsm._jit import njit
+from aofstsm.controllers._windup import eta_step
 from aofstsm.family import Param
 from aofstsm.maths import sign
 
@@ -43,10 +44,29 @@ PARAMS = (
     Param(
         "gamma", 0.01, low=0.0, low_open=False, per_joint=False, doc="γ, adaptation rate of eq. 34"
     ),
+    Param(
+        "anti_windup",
+        False,
+        per_joint=False,
+        doc="conditional integration of η while the actuator falls short (docs/model.md §6)",
+    ),
 )
-K1_BAR, K2_BAR, K1, K2, N_GAIN, SIGMA0, NU, ZETA, GAMMA = 0, 1, 2, 3, 4, 5, 8, 9, 10
-STATE = ("eta", "sigma_hat_0", "sigma_hat_1", "sigma_hat_2")
-ETA, SIGMA = 0, 1
+K1_BAR, K2_BAR, K1, K2, N_GAIN, SIGMA0, NU, ZETA, GAMMA, ANTI_WINDUP = (
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    8,
+    9,
+    10,
+    11,
+)
+#: ``tau_commanded``: the torque this law commanded at the previous sample (the anti-windup
+#: compares it with the applied ``tau_prev``).
+STATE = ("eta", "sigma_hat_0", "sigma_hat_1", "sigma_hat_2", "tau_commanded")
+ETA, SIGMA, TAU_COMMANDED = 0, 1, 4
 MEMORY = ("nu",)
 
 
@@ -58,15 +78,17 @@ def sliding_surface(e, edot, d_int, k1_bar, k2_bar):
 
 @njit(inline="always")
 def init(p, state):
-    """η(0) = 0, ς̂(0) from ``sigma_hat0``."""
+    """η(0) = 0, ς̂(0) from ``sigma_hat0``, no earlier command."""
     state[ETA] = 0.0
+    state[TAU_COMMANDED] = 0.0
     for c in range(3):
         state[SIGMA + c] = p[SIGMA0 + c]
 
 
 @njit(inline="always")
-def super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, h, adapt):
-    """Torque of one joint, and the Euler update of η and (``adapt``) ς̂. Returns (τ, s)."""
+def super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, tau_prev, h, adapt):
+    """Torque of one joint, and the Euler update of η (held by the anti-windup, when on, see
+    :mod:`aofstsm.controllers._windup`) and (``adapt``) ς̂. Returns (τ, s)."""
     k1_bar = p[K1_BAR]
     k2_bar = p[K2_BAR]
     k1 = p[K1]
@@ -82,7 +104,10 @@ def super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, h,
     u = qd_ddot - k1_bar * d_der - k2_bar * edot + adaptive_term - k1 * sig_half + eta_i
     tau = p[N_GAIN] * u
     sign_s = sign(s)
-    state[ETA] = eta_i - h * k2 * sign_s
+    windup = p[ANTI_WINDUP]
+    state[ETA] = eta_i + eta_step(windup, state[TAU_COMMANDED], tau_prev, sign_s, -h * k2 * sign_s)
+    if windup != 0.0:
+        state[TAU_COMMANDED] = tau
     if adapt and abs(s) > p[ZETA]:
         # −γ Ξ Bᵀ K ξ with ξ = [sig(s)^{1/2}, η], B = [|s|^{−1/2}, 0]ᵀ (eq. 34 written out).
         gamma = p[GAMMA]
@@ -96,4 +121,6 @@ def super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, h,
 @njit(inline="always")
 def step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h):
     """The controller contract's step (:mod:`aofstsm.family`): ς̂ adapts."""
-    return super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int[i], d_der[i], h, True)
+    return super_twisting(
+        p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int[i], d_der[i], tau_prev, h, True
+    )

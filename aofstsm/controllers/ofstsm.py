@@ -14,4 +14,6 @@ LABEL = "OFSTSM"
 @njit(inline="always")
 def step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h):
     """The controller contract's step: ς stays fixed."""
-    return super_twisting(p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int[i], d_der[i], h, False)
+    return super_twisting(
+        p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int[i], d_der[i], tau_prev, h, False
+    )

@@ -15,6 +15,7 @@ super-twisting reaching law, per joint::
 from __future__ import annotations
 
 from aofstsm._jit import njit
+from aofstsm.controllers._windup import eta_step
 from aofstsm.family import Param
 from aofstsm.maths import sig, sign
 
@@ -24,22 +25,36 @@ PARAMS = (
     Param("k1", 20.0, low=0.0, doc="k1, gain of sig(s)^{1/2}"),
     Param("k2", 10.0, low=0.0, doc="k2, integral gain"),
     Param("N", 0.1, low=0.0, doc="τ = N u"),
+    Param(
+        "anti_windup",
+        False,
+        per_joint=False,
+        doc="conditional integration of η while the actuator falls short (docs/model.md §6)",
+    ),
 )
-K2_BAR, K1, K2, N_GAIN = range(4)
-STATE = ("eta",)
+K2_BAR, K1, K2, N_GAIN, ANTI_WINDUP = range(5)
+#: η and the torque commanded at the previous sample (read by the anti-windup).
+STATE = ("eta", "tau_commanded")
+ETA, TAU_COMMANDED = range(2)
 MEMORY = ()
 
 
 @njit(inline="always")
 def init(p, state):
-    state[0] = 0.0
+    state[ETA] = 0.0
+    state[TAU_COMMANDED] = 0.0
 
 
 @njit(inline="always")
 def step(p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h):
     lam = p[K2_BAR]
     s = edot + lam * e
-    eta = state[0]
+    eta = state[ETA]
     u = qd_ddot - lam * edot - p[K1] * sig(s, 0.5) + eta
-    state[0] = eta - h * p[K2] * sign(s)
-    return p[N_GAIN] * u, s
+    tau = p[N_GAIN] * u
+    sign_s = sign(s)
+    windup = p[ANTI_WINDUP]
+    state[ETA] = eta + eta_step(windup, state[TAU_COMMANDED], tau_prev, sign_s, -h * p[K2] * sign_s)
+    if windup != 0.0:
+        state[TAU_COMMANDED] = tau
+    return tau, s

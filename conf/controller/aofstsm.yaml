@@ -11,6 +11,9 @@ N: 0.1
 zeta: 2.0
 gamma: 0.01
 sigma_hat0: [2.0, 2.0, 2.0]
+# Super-twisting members (aofstsm, ofstsm, sta): hold eta while the actuator falls short of the
+# command in the direction of eta's step (docs/model.md §6); false as in the paper.
+anti_windup: false
 # FONFTSM-only settings (unused by this controller; see fonftsm.yaml)
 gamma1: 1.5
 gamma2: null
