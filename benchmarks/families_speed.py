@@ -24,6 +24,19 @@ NONIDEAL = {
     "sensor.counts_per_rev": 2**14,
     "sensor.delay": 1,
 }
+#: Every non-ideality of docs/model.md §13–§14 at once: NONIDEAL, joint friction (viscous,
+#: Coulomb with a Stribeck hump), a 0.5 kg payload picked up at T / 2 and a 2 N·m pulse.
+ALL_NONIDEAL = {
+    **NONIDEAL,
+    "plant.friction_viscous": 0.1,
+    "plant.friction_coulomb": 0.2,
+    "plant.friction_stribeck": (0.3, 0.1),
+    "plant.payload_mass": 0.5,
+    "plant.payload_time": 5.0,
+    "plant.pulse_amplitude": (2.0, -2.0),
+    "plant.pulse_start": 3.0,
+    "plant.pulse_duration": 0.5,
+}
 VARIANTS = {
     "sf_full_T10": {"T": 10.0, "memory.kind": "full"},
     "of_noise_soe_T10": {"T": 10.0, **OF_NOISE, "memory.kind": "soe"},
@@ -41,6 +54,8 @@ VARIANTS = {
     # lag, rate limit and saturation), SF AOFSTSM with SOE memory; with control_dt = 2 dt too.
     "sf_soe_nonideal_T10": {"T": 10.0, "memory.kind": "soe", **NONIDEAL},
     "sf_soe_nonideal_held2_T10": {"T": 10.0, "memory.kind": "soe", "control_dt": 2e-3, **NONIDEAL},
+    # ... and the plant's non-idealities (docs/model.md §14) too.
+    "sf_soe_all_nonideal_T10": {"T": 10.0, "memory.kind": "soe", **ALL_NONIDEAL},
 }
 
 

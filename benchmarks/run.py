@@ -30,6 +30,9 @@ Tables:
    vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
 7. ``default_speed``: steps/s of the default memory at T = 10 and 100 s and of full memory at
    10 s, interleaved for 20 s (best call of each), the figures of the default memory's goals.
+   ``nonideal``: the 2-link SF SOE run at T = 10 s with the defaults and with every
+   non-ideality on (limited actuator, encoder, friction, payload pickup, pulse;
+   ``benchmarks/families_speed.py``'s ALL_NONIDEAL), interleaved the same way, one thread.
 8. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
    signals, per T, β and definition (relative, sup over the run; see
    :func:`bench_memory_accuracy`).
@@ -63,6 +66,7 @@ from aofstsm import RunConfig
 from aofstsm.engine.run import call_kernel, ensure_compiled, kernel_args
 from aofstsm.fractional.soe import soe_fit
 from benchmarks import roofline
+from benchmarks.families_speed import ALL_NONIDEAL
 from benchmarks.numpy_loop import simulate_numpy
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -83,6 +87,7 @@ SIZES = {
         accuracy_T=(10.0, 100.0),
         speed_T=(10.0, 100.0),
         speed_budget=20.0,
+        nonideal_T=10.0,
         repeats=5,
         budget=1.0,
     ),
@@ -99,6 +104,7 @@ SIZES = {
         accuracy_T=(0.05,),
         speed_T=(0.01, 0.02),
         speed_budget=0.0,
+        nonideal_T=0.02,
         repeats=1,
         budget=0.0,
     ),
@@ -131,6 +137,7 @@ COLUMNS = {
     "numpy": ["memory", "T", "numpy_steps_per_s", "kernel_steps_per_s", "speedup"],
     "peers": ["peer", "memory", "T", "runs", "threads", "steps_per_s", "default_over_this"],
     "default_speed": ["memory", "T", "n_steps", "calls", "steps_per_s", "relative_to_first_T"],
+    "nonideal": ["variant", "T", "n_steps", "calls", "steps_per_s", "relative_to_default"],
     "memory_accuracy": [
         "T",
         "beta",
@@ -457,6 +464,51 @@ def bench_default_speed(sizes) -> list[dict]:
     return rows
 
 
+def bench_nonideal(sizes) -> list[dict]:
+    """Steps/s of the 2-link SF SOE run, one thread, with the defaults and with every
+    non-ideality on (``benchmarks/families_speed.py``'s ALL_NONIDEAL: limited actuator, encoder,
+    friction, a payload pickup, a pulse), interleaved call by call as in
+    :func:`bench_default_speed`, the best call of each kept."""
+    T = sizes["nonideal_T"]
+    # The payload is picked up and the pulse starts inside the run, whatever its length.
+    timing = {
+        "plant.payload_time": T / 2,
+        "plant.pulse_start": 0.3 * T,
+        "plant.pulse_duration": 0.05 * T,
+    }
+    variants = {
+        "default": RunConfig(T=T, output=NO_SERIES).replace(**{"memory.kind": "soe"}),
+        "all_nonideal": RunConfig(T=T, output=NO_SERIES).replace(
+            **{"memory.kind": "soe", **ALL_NONIDEAL, **timing}
+        ),
+    }
+    args = {name: kernel_args([c]) for name, c in variants.items()}
+    for a in args.values():
+        call_kernel(a)
+    best = dict.fromkeys(variants, float("inf"))
+    calls = dict.fromkeys(variants, 0)
+    started = time.perf_counter()
+    while min(calls.values()) < 2 or time.perf_counter() - started < sizes["speed_budget"]:
+        for name in variants:
+            start = time.perf_counter()
+            call_kernel(args[name])
+            best[name] = min(best[name], time.perf_counter() - start)
+            calls[name] += 1
+    rows = [
+        dict(
+            variant=name,
+            T=T,
+            n_steps=c.n_steps,
+            calls=calls[name],
+            steps_per_s=c.n_steps / best[name],
+        )
+        for name, c in variants.items()
+    ]
+    for r in rows:
+        r["relative_to_default"] = r["steps_per_s"] / rows[0]["steps_per_s"]
+    return rows
+
+
 def bench_memory_accuracy(sizes) -> list[dict]:
     """How far the default memory is from the direct full GL sum (docs/model.md §5).
 
@@ -752,6 +804,7 @@ def run(
     numba.set_num_threads(1)
     try:
         tables["default_speed"] = bench_default_speed(sizes)
+        tables["nonideal"] = bench_nonideal(sizes)
     finally:
         numba.set_num_threads(previous_threads)
     tables["peers"] = bench_peers(sizes, tables["numpy"])

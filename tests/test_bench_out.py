@@ -16,6 +16,7 @@ def _stub_suite(monkeypatch):
         "bench_numpy",
         "bench_startup",
         "bench_default_speed",
+        "bench_nonideal",
         "bench_peers",
         "bench_memory_accuracy",
     ):

@@ -43,12 +43,19 @@ def joint_friction(p, at, qdot_i):
     five numbers at ``p[at:]`` (docs/model.md §14); v_c = 0 gives sign(q̇)."""
     v_c = p[at + F_SMOOTHING]
     if v_c > 0.0:
-        direction = math.tanh(qdot_i / v_c)
+        # tanh |x| = (1 − e) / (1 + e) with e = exp(−2|x|) ∈ (0, 1]: one exp, where libm's
+        # tanh cost about twice as much per call (RK4 evaluates this 4 n times a step); within
+        # a few ulp of tanh, and no overflow for any |x|.
+        e = math.exp(-2.0 * abs(qdot_i) / v_c)
+        direction = math.copysign((1.0 - e) / (1.0 + e), qdot_i)
     else:
         direction = 1.0 if qdot_i > 0.0 else (-1.0 if qdot_i < 0.0 else 0.0)
     coulomb = p[at + F_COULOMB]
-    ratio = qdot_i / p[at + F_STRIBECK]
-    level = coulomb + (p[at + F_STATIC] - coulomb) * math.exp(-ratio * ratio)
+    level = coulomb
+    hump = p[at + F_STATIC] - coulomb
+    if hump != 0.0:
+        ratio = qdot_i / p[at + F_STRIBECK]
+        level += hump * math.exp(-ratio * ratio)
     return p[at + F_VISCOUS] * qdot_i + level * direction
 
 
