@@ -30,7 +30,7 @@ Tables:
    vmap + lax.scan, full GL memory, per batch size; rows absent without jax) and the NumPy loop.
 7. ``default_speed``: steps/s of the default memory at T = 10 and 100 s and of full memory at
    10 s, interleaved for 20 s (best call of each), the figures of the default memory's goals.
-   ``nonideal``: the 2-link SF SOE run at T = 10 s with the defaults and with every
+   ``nonideal``: the 2-link SF SOE run at T = 1 s with the defaults and with every
    non-ideality on (limited actuator, encoder, friction, payload pickup, pulse;
    ``benchmarks/families_speed.py``'s ALL_NONIDEAL), interleaved the same way, one thread.
 8. ``memory_accuracy``: the default memory's distance from the direct full GL sum on closed-loop
@@ -87,7 +87,9 @@ SIZES = {
         accuracy_T=(10.0, 100.0),
         speed_T=(10.0, 100.0),
         speed_budget=20.0,
-        nonideal_T=10.0,
+        # 1 s calls (1000 steps, about 1 ms): on a shared machine a 10 ms call is preempted
+        # more often, and the slower variant more often still, which skews the ratio.
+        nonideal_T=1.0,
         repeats=5,
         budget=1.0,
     ),
