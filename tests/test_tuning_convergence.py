@@ -120,3 +120,20 @@ def test_generalisation_gap_ci_on_synthetic_data():
     assert (bad["failed_tuned"], bad["failed_heldout"]) == (1, 1)
     assert bad["gap"] == 2.0 and bad["ci_low"] == bad["ci_high"] == 2.0
     assert math.isnan(cv.generalisation_gap([math.nan], [1.0])["gap"])
+
+
+def test_generalisation_gap_with_one_tuned_run_resamples_the_held_out_side():
+    rng = np.random.default_rng(2)
+    held = rng.normal(3.0, 0.3, 100)
+    gap = cv.generalisation_gap([2.0], held, seed=1)
+    assert gap["gap"] == pytest.approx(np.mean(held) / 2.0)
+    se = np.std(held) / np.sqrt(len(held)) / 2.0  # sd of mean(held) / 2
+    assert gap["ci_low"] == pytest.approx(gap["gap"] - 1.96 * se, abs=0.5 * se)
+    assert gap["ci_high"] == pytest.approx(gap["gap"] + 1.96 * se, abs=0.5 * se)
+
+
+def test_mean_ci():
+    m, lo, hi = cv.mean_ci([1.0, 2.0, 3.0, 4.0, 5.0, math.nan])
+    assert m == 3.0 and 1.0 <= lo < 3.0 < hi <= 5.0
+    assert cv.mean_ci([2.0, 2.0]) == (2.0, 2.0, 2.0)
+    assert all(math.isnan(x) for x in cv.mean_ci([math.nan]))

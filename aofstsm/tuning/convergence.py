@@ -153,8 +153,9 @@ def generalisation_gap(
     on the held-out split), with a percentile bootstrap CI over both samples resampled
     independently (``scipy.stats.bootstrap``; they are different runs, not pairs).
 
-    Non-finite values (diverged runs) are dropped and counted in ``failed_tuned`` /
-    ``failed_heldout``; a side with no finite value gives a NaN gap.
+    With one tuned value (a noise-free case, whose tuning condition is one run) only the
+    held-out sample is resampled. Non-finite values (diverged runs) are dropped and counted in
+    ``failed_tuned`` / ``failed_heldout``; a side with no finite value gives a NaN gap.
     """
     from scipy import stats
 
@@ -174,23 +175,51 @@ def generalisation_gap(
     if not (len(a) and len(b)) or np.mean(a) == 0.0:
         return out
     out["gap"] = float(np.mean(b) / np.mean(a))
-    if len(a) < 2 or len(b) < 2 or (np.ptp(a) == 0.0 and np.ptp(b) == 0.0):
+    if len(b) < 2 or (np.ptp(a) == 0.0 and np.ptp(b) == 0.0):
         out["ci_low"] = out["ci_high"] = out["gap"]  # no spread: the CI is the point
         return out
-
-    def ratio(x, y, axis=-1):
-        return np.mean(y, axis=axis) / np.mean(x, axis=axis)
-
-    res = stats.bootstrap(
-        (a, b),
-        ratio,
-        paired=False,
+    rng = np.random.default_rng(seed)
+    kw = dict(
         vectorized=True,
+        confidence_level=confidence,
+        n_resamples=n_resamples,
+        method="percentile",
+        random_state=rng,
+    )
+    if len(a) < 2:  # one tuned run (a noise-free case): only the held-out side varies
+        a0 = float(a[0])
+        res = stats.bootstrap((b,), lambda y, axis=-1: np.mean(y, axis=axis) / a0, **kw)
+    else:
+
+        def ratio(x, y, axis=-1):
+            return np.mean(y, axis=axis) / np.mean(x, axis=axis)
+
+        res = stats.bootstrap((a, b), ratio, paired=False, **kw)
+    out["ci_low"] = float(res.confidence_interval.low)
+    out["ci_high"] = float(res.confidence_interval.high)
+    return out
+
+
+def mean_ci(
+    values: Sequence[float], *, confidence: float = 0.95, n_resamples: int = 2000, seed: int = 0
+) -> tuple[float, float, float]:
+    """Mean of ``values`` (e.g. one hypervolume per sampler seed) and its percentile bootstrap
+    CI; NaN without a finite value, the point itself without spread."""
+    from scipy import stats
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return math.nan, math.nan, math.nan
+    m = float(np.mean(v))
+    if len(v) < 2 or np.ptp(v) == 0.0:
+        return m, m, m
+    res = stats.bootstrap(
+        (v,),
+        np.mean,
         confidence_level=confidence,
         n_resamples=n_resamples,
         method="percentile",
         random_state=np.random.default_rng(seed),
     )
-    out["ci_low"] = float(res.confidence_interval.low)
-    out["ci_high"] = float(res.confidence_interval.high)
-    return out
+    return m, float(res.confidence_interval.low), float(res.confidence_interval.high)

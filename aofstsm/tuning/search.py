@@ -129,24 +129,54 @@ def distribution(spec):
     )
 
 
+_MEMBER_PARAMS = re.compile(r"^(?P<group>\w+)\.params\.(?P<name>\w+)$")
+
+
+def _current(base: RunConfig, name: str):
+    m = _MEMBER_PARAMS.match(name)
+    if m is not None:  # a member's own parameter: controller.params.phi
+        return getattr(base, m["group"]).params.get(m["name"], base_default(base, m))
+    current = base
+    for part in name.split("."):
+        current = getattr(current, part)
+    return current
+
+
+def base_default(base: RunConfig, m) -> float:
+    """The declared default of a member parameter the config leaves unset."""
+    from aofstsm import family
+
+    group = getattr(base, m["group"])
+    for p in getattr(family.resolve(m["group"], group.kind), "PARAMS", ()):
+        if p.name == m["name"]:
+            return p.default
+    raise ConfigError(f"{m['group']}.params.{m['name']}", None, f"a parameter of {group.kind}")
+
+
 def apply_params(base: RunConfig, params: Mapping) -> RunConfig:
-    """``base`` with dotted-key values set; ``key[i]`` sets joint i of a per-joint field."""
+    """``base`` with dotted-key values set; ``key[i]`` sets joint i of a per-joint field, and
+    ``<group>.params.<name>`` (``controller.params.phi``) a member's own parameter."""
     changes: dict = {}
     for key, value in params.items():
         m = _INDEXED.match(key)
-        if m is None:
-            changes[key] = value
-            continue
-        name, i = m["key"], int(m["index"])
-        if name not in changes:
-            current = base
-            for part in name.split("."):
-                current = getattr(current, part)
-            n = base.n_joints
-            changes[name] = (
-                [float(current)] * n if np.isscalar(current) else [float(v) for v in current]
-            )
-        changes[name][i] = value
+        name, i = (key, None) if m is None else (m["key"], int(m["index"]))
+        if i is None:
+            changes[name] = value
+        else:
+            if name not in changes:
+                current = _current(base, name)
+                n = base.n_joints
+                changes[name] = (
+                    [float(current)] * n if np.isscalar(current) else [float(v) for v in current]
+                )
+            changes[name][i] = value
+    member: dict = {}
+    for name in [k for k in changes if _MEMBER_PARAMS.match(k)]:
+        g = _MEMBER_PARAMS.match(name)
+        params_of = member.setdefault(g["group"], dict(getattr(base, g["group"]).params))
+        v = changes.pop(name)
+        params_of[g["name"]] = tuple(v) if isinstance(v, list) else v
+    changes.update({f"{group}.params": p for group, p in member.items()})
     return base.replace(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in changes.items()})
 
 
