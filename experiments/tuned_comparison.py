@@ -3,10 +3,11 @@
     python experiments/tuned_comparison.py [--out DIR] [hydra overrides]
     python experiments/tuned_comparison.py [--out DIR] --report-only   # REPORT.md from Parquet
 
-Tunes AOFSTSM, OFSTSM and FONFTSM (SF/OF x no noise/paper noise) with the same budget, re-runs
-printed and tuned gains on held-out seeds, checks the paper's claims under both, draws each
-controller's Pareto front, and writes everything (Parquet, PNG, REPORT.md) into
-``experiments/results/tuned_comparison/``; then regenerates ``experiments/TUNED.md`` from that
+Tunes AOFSTSM, OFSTSM, FONFTSM (SF/OF x no noise/paper noise) and the baselines STA, BL-SMC and
+CT-PD (SF/OF, no noise) with the same budget over several sampler seeds, under an in-loop torque
+saturation from the arm; re-runs printed and tuned gains on held-out splits, checks the paper's
+claims under both, draws each controller's Pareto front and the best-so-far curves, and writes
+everything (Parquet, PNG, REPORT.md) into ``experiments/results/tuned_comparison/``; then regenerates ``experiments/TUNED.md`` from that
 report. With ``--out`` nothing committed is touched.
 """
 
@@ -22,27 +23,18 @@ if __name__ == "__main__":
     publish = not any(a == "--out" or a.startswith("--out=") for a in argv)
     if "--report-only" in argv:  # rewrite REPORT.md (and TUNED.md) from the Parquet files
         from aofstsm.study.comparison import report
-        from aofstsm.study.runner import write_text
+        from aofstsm.study.outputs import write_text
 
         folder = HERE / "results" / "tuned_comparison"
         if not publish:
             folder = Path(argv[argv.index("--out") + 1])
-        import pandas as pd
-
-        from aofstsm.study.comparison import claim_table
-        from aofstsm.study.runner import write_parquet
-
-        claims = claim_table(
-            pd.read_parquet(folder / "tuned.parquet"),
-            pd.read_parquet(folder / "claim1_beta.parquet"),
-        )
-        write_parquet(claims, folder / "claims.parquet")
         write_text(report(folder), folder / "REPORT.md")
     else:
         main("tuned_comparison", argv, default_output=HERE / "results" / "tuned_comparison")
     if publish:
         report = (HERE / "results" / "tuned_comparison" / "REPORT.md").read_text()
         # Figures are linked relative to results/tuned_comparison/; TUNED.md sits two up.
-        link = "](results/tuned_comparison/pareto/"
-        (HERE / "TUNED.md").write_text(report.replace("](pareto/", link))
+        for sub in ("pareto", "figures"):
+            report = report.replace(f"]({sub}/", f"](results/tuned_comparison/{sub}/")
+        (HERE / "TUNED.md").write_text(report)
         print(f"wrote {HERE / 'TUNED.md'}")

@@ -1,19 +1,29 @@
 """The fair comparison study: every controller tuned with the same budget on the same objective.
 
 ``conf/experiment/tuned_comparison.yaml`` (``study.kind: tuned_comparison``) names the cases
-(controllers × feedback × noise), the search space of each controller's own gains, the trial
-budget, the sampler and its seed, the tuning and held-out seeds, and the objective (RMSE after
-1 s, a peak-torque limit as a penalty: :mod:`aofstsm.tuning.objective`). :func:`run` then
+(controllers × feedback × noise; the baselines without noise), each controller's search space
+(every parameter it reads), the trial budget, the sampler and its seeds, the tuning seeds, the
+held-out splits, the torque saturation rule and the objective (RMSE after 1 s:
+:mod:`aofstsm.tuning.objective`). :func:`run` then
 
-1. tunes every case with :func:`aofstsm.tuning.search.tune` (one kernel call per batch; noisy cases
-   on a robust score over ``tuning_seeds``), writing every trial's row to
-   ``trials/<case>/`` (a results dataset);
-2. re-evaluates the printed and the tuned gains of every case on ``heldout_seeds`` in one
-   kernel call: ``heldout/`` (every run) and ``tuned.parquet`` (mean ± std per case and gains);
-3. checks the paper's claims (model §9) under printed and under tuned gains: ``claims.parquet``;
-4. tunes each controller a second time on two objectives (RMSE after 1 s vs chattering) and
-   writes its Pareto front: ``pareto/<controller>_<feedback>_<noise>.parquet`` and ``.png``;
-5. writes ``REPORT.md`` from those Parquet files (:func:`report`), stating budget and wall time.
+1. sets the in-loop saturation ``actuator.tau_max`` of every run from the arm
+   (:func:`aofstsm.tuning.convergence.torque_limits`: ``factor`` × the peak inverse-dynamics
+   torque of the paper's trajectory, per joint);
+2. tunes every case once per sampler seed with :func:`aofstsm.tuning.search.tune` (one kernel
+   call per batch; noisy cases on a robust score over ``tuning_seeds``), writing every trial's row
+   to ``trials/<case>/sampler_seed=<s>/`` (a results dataset) and the best-so-far curves to
+   ``convergence.parquet`` and ``figures/convergence_<case>.png``; the tuned gains are the best
+   trial over all seeds;
+3. re-evaluates the printed and the tuned gains of every case on each held-out split (noise seeds,
+   initial conditions, trajectories, plant perturbations; model §9) and the tuned gains on the
+   tuning condition, in one kernel call: ``heldout/`` (every run), ``tuned.parquet`` (mean ± std
+   per case and gains), ``heldout_splits.parquet`` (per split) and ``generalisation.parquet`` (the
+   gap, held-out over tuned set, with its bootstrap CI);
+4. checks the paper's claims (model §9) under printed and under tuned gains: ``claims.parquet``;
+5. tunes each controller on two objectives (RMSE after 1 s, chattering) once per sampler seed:
+   hypervolume per seed with its CI, pooled fronts, pairwise dominance (``pareto.parquet``,
+   ``pareto_dominance.parquet``, ``pareto/<case>.parquet``, ``pareto/<setting>.png``);
+6. writes ``REPORT.md`` from those Parquet files (:func:`report`), stating budget and wall time.
 """
 
 from __future__ import annotations
@@ -28,20 +38,32 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from aofstsm.config.tree import RunConfig
+from aofstsm.config.tree import ConfigError, RunConfig
 from aofstsm.results import store as dataset
 from aofstsm.study import claims as cl
+from aofstsm.tuning import convergence as cv
 from aofstsm.tuning import objective as ob
 
 PRETTY = {
     "aofstsm": "AOFSTSM",
     "ofstsm": "OFSTSM",
     "fonftsm": "FONFTSM",
+    "sta": "STA",
+    "boundary_layer": "BL-SMC",
+    "computed_torque": "CT-PD",
     "state": "SF",
     "output": "OF",
     "none": "no noise",
     "paper": "paper noise",
 }
+#: Units of the objective axes (docs/model.md §8).
+UNITS = {"rmse_after": "rad", "chattering": "N·m/s"}
+AXIS = {
+    "rmse_after": "RMSE after the transient [rad]",
+    "chattering": "chattering: torque variation per second [N·m/s]",
+}
+#: The held-out splits, each varying one factor (aofstsm.study.compare.FACTORS).
+SPLITS = ("noise", "initial_condition", "trajectory", "plant")
 
 
 @dataclass(frozen=True)
@@ -66,14 +88,26 @@ def _spec(value):
 
 
 def space_of(settings: dict, case: Case) -> dict:
-    """The search space of a case: ``space.common`` + ``space.<controller>`` (+ ``space.output``
-    in output feedback)."""
+    """The search space of a case: ``space.common`` (if any) + ``space.<controller>``
+    (+ ``space.output`` in output feedback)."""
     sp = settings["space"]
     out = {k: _spec(v) for k, v in (sp.get("common") or {}).items()}
     out.update({k: _spec(v) for k, v in (sp.get(case.controller) or {}).items()})
     if case.feedback == "output":
         out.update({k: _spec(v) for k, v in (sp.get("output") or {}).items()})
     return out
+
+
+def cases_of(settings: dict) -> list[Case]:
+    """controllers × feedback × noise; noisy cases only for ``noisy_controllers`` (default:
+    every controller)."""
+    noisy = settings.get("noisy_controllers")
+    noisy = settings["controllers"] if noisy is None else noisy
+    return [
+        Case(*c)
+        for c in itertools.product(settings["controllers"], settings["feedback"], settings["noise"])
+        if c[2] == "none" or c[0] in noisy
+    ]
 
 
 def base_config(name: str, case: Case, overrides=()) -> tuple[RunConfig, dict]:
@@ -96,95 +130,204 @@ def base_config(name: str, case: Case, overrides=()) -> tuple[RunConfig, dict]:
     return config, app["objective"]
 
 
+def saturation(settings: dict, config: RunConfig) -> tuple[float, ...] | None:
+    """The per-joint ``actuator.tau_max`` of ``study.torque_limit`` (None: the composed
+    actuator as it is): ``factor`` × the peak inverse-dynamics torque along ``config``'s
+    trajectory on its plant (:func:`aofstsm.tuning.convergence.torque_limits`)."""
+    rule = settings.get("torque_limit")
+    if rule is None:
+        return None
+    factor = rule.get("factor") if isinstance(rule, dict) else None
+    if not (isinstance(factor, (int, float)) and not isinstance(factor, bool) and factor > 0):
+        raise ConfigError(
+            "study.torque_limit.factor", factor, "a number > 0 (or torque_limit null)"
+        )
+    return cv.torque_limits(config, float(factor))
+
+
+def _sampler_seeds(settings: dict) -> list[int]:
+    seeds = settings.get("sampler_seeds")
+    seeds = [settings["seed"]] if seeds is None else seeds
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise ConfigError("study.sampler_seeds", seeds, "a non-empty list of distinct ints")
+    return [int(s) for s in seeds]
+
+
+def _noisy_objective(settings: dict, obj, case: Case):
+    if case.noise == "none":
+        return obj
+    return ob.from_app(
+        {
+            **obj.__dict__,
+            "seeds": list(settings["tuning_seeds"]),
+            "aggregate": settings.get("aggregate", "mean"),
+            "k": float(settings.get("k", 1.0)),
+        }
+    )
+
+
+def tune_case(settings, case, base, obj, out: Path, log=print):
+    """Tune one case once per sampler seed; returns (tuned config, tuning row, curve rows)."""
+    from aofstsm.tuning.search import apply_params, tune
+
+    n_trials, batch = int(settings["n_trials"]), int(settings["batch_size"])
+    space = space_of(settings, case)
+    root = out / "trials" / case.name
+    stale = _parts(root) + [
+        p for s in _sampler_seeds(settings) for p in _parts(root / f"sampler_seed={s}")
+    ]
+    t0 = time.perf_counter()
+    curves, bests, rows = [], [], []
+    timing = {"runs": 0, "sampler_s": 0.0, "kernel_s": 0.0}
+    best = None
+    for s in _sampler_seeds(settings):
+        study, trials = tune(
+            base,
+            space,
+            obj,
+            n_trials,
+            batch_size=batch,
+            sampler=settings.get("sampler", "tpe"),
+            seed=s,
+            root=root / f"sampler_seed={s}",
+        )
+        for k in timing:
+            timing[k] += trials.attrs["timing"][k]
+        ordered = sorted(study.trials, key=lambda t: t.number)
+        values = [t.value for t in ordered]
+        curve = cv.best_so_far(values)
+        curves.append(curve)
+        bests.append(study.best_value)
+        rows += [
+            {"case": case.name, "sampler_seed": s, "trial": i, "value": v, "best": float(b)}
+            for i, (v, b) in enumerate(zip(values, curve, strict=True))
+        ]
+        if best is None or study.best_value < best[0]:
+            best = (study.best_value, study.best_trial, s)
+    wall = time.perf_counter() - t0
+    _remove(stale)  # a rerun replaces the case's trials (once the new ones are written)
+    band = cv.curve_band(np.array(curves))
+    flat, improvement = cv.plateau(band["median"])
+    value, trial, seed = best
+    feasible = [float(np.sum(np.asarray(c) < obj.penalty)) for c in curves]
+    log(
+        f"tuned_comparison: {case.label}: {len(curves)} seeds x {n_trials} trials in {wall:.1f} s,"
+        f" best {value:.4g} (seed {seed}); plateau {'yes' if flat else 'no'} "
+        f"({100 * improvement:.2g} % over the last {100 * cv.PLATEAU_TAIL:g} %)"
+    )
+    row = {
+        "case": case.name,
+        "label": case.label,
+        **case.__dict__,
+        "best_trial": trial.number,
+        "best_sampler_seed": seed,
+        "best_value": value,
+        "seed_best_median": float(np.median(bests)),
+        "seed_best_min": float(np.min(bests)),
+        "seed_best_max": float(np.max(bests)),
+        "plateau": flat,
+        "plateau_improvement": improvement,
+        "dimensions": len(space),
+        "sampler_seeds": len(curves),
+        "trials": n_trials,
+        "trials_per_dimension": n_trials * len(curves) / len(space),
+        "feasible_first_trial": int(
+            np.min([np.argmax(np.asarray(c) < obj.penalty) for c in curves])
+        )
+        if min(feasible)
+        else -1,
+        "runs": timing["runs"],
+        "wall_s": wall,
+        "sampler_s": timing["sampler_s"],
+        "kernel_s": timing["kernel_s"],
+        "params": json.dumps(trial.params),
+    }
+    return apply_params(base, trial.params), row, rows
+
+
+def split_samples(settings: dict, case: Case, config: RunConfig, split: str) -> list[dict]:
+    """The held-out samples of one split, the same for every case of its noise group: the
+    held-out noise seeds (noisy cases only: without noise a seed changes nothing, so the split
+    is empty), or as many draws of that one factor (:func:`aofstsm.study.compare.draw_samples`)."""
+    from aofstsm.study.compare import draw_samples
+
+    seeds = [int(s) for s in settings["heldout_seeds"]]
+    if split == "noise":
+        return [{"seed": s} for s in seeds] if case.noise != "none" else []
+    return draw_samples(config, (split,), len(seeds), int(settings["seed"]))
+
+
+def heldout_samples(settings: dict, case: Case, config: RunConfig) -> list[tuple[str, dict]]:
+    """Every held-out sample of a case as (``split:index``, changes), split by split."""
+    splits = settings.get("heldout_splits") or list(SPLITS)
+    bad = [s for s in splits if s not in SPLITS]
+    if bad:
+        raise ConfigError("study.heldout_splits", splits, f"each one of {list(SPLITS)}")
+    return [
+        (f"{split}:{i:04d}", sample)
+        for split in splits
+        for i, sample in enumerate(split_samples(settings, case, config, split))
+    ]
+
+
 def run(name: str, settings: dict, overrides=(), output_dir="results", log=print):
     """Run the comparison study into ``output_dir``; returns a StudyOutcome."""
     from aofstsm.engine.run import simulate_batch
     from aofstsm.study.compare import write_claims
     from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
-    from aofstsm.tuning.search import apply_params, tune, write_pareto
+    from aofstsm.tuning.search import apply_params
     from aofstsm.tuning.search import mean_std as _mean_std
 
     start = time.perf_counter()
     out = Path(output_dir)
-    cases = [
-        Case(*c)
-        for c in itertools.product(settings["controllers"], settings["feedback"], settings["noise"])
-    ]
+    cases = cases_of(settings)
     n_trials, batch = int(settings["n_trials"]), int(settings["batch_size"])
+    sampler_seeds = _sampler_seeds(settings)
     heldout = [int(s) for s in settings["heldout_seeds"]]
     bases, objectives = {}, {}
+    tau_max = None
     for case in cases:  # compose and validate everything before the first kernel call
         bases[case], objectives[case] = base_config(name, case, overrides)
+        if tau_max is None:
+            tau_max = saturation(settings, bases[case])
+        if tau_max is not None:
+            bases[case] = bases[case].replace(
+                **{"actuator.kind": "limited", "actuator.tau_max": tau_max}
+            )
         for key in space_of(settings, case):
             apply_params(bases[case], {key: 1.0})  # every searched key exists
-    # 1. tuning
-    tuned_rows, tuned = [], {}
+        heldout_samples(settings, case, bases[case])
+    # 1. tuning, once per sampler seed
+    tuned_rows, tuned, curve_rows = [], {}, []
     for case in cases:
-        obj = objectives[case]
-        if case.noise != "none":
-            obj = ob.from_app(
-                {
-                    **obj.__dict__,
-                    "seeds": list(settings["tuning_seeds"]),
-                    "aggregate": settings.get("aggregate", "mean"),
-                    "k": float(settings.get("k", 1.0)),
-                }
-            )
-        t0 = time.perf_counter()
-        stale = _parts(out / "trials" / case.name)
-        study, trials = tune(
-            bases[case],
-            space_of(settings, case),
-            obj,
-            n_trials,
-            batch_size=batch,
-            sampler=settings.get("sampler", "tpe"),
-            seed=int(settings["seed"]),
-            root=out / "trials" / case.name,
-        )
-        wall = time.perf_counter() - t0
-        _remove(stale)  # a rerun replaces the case's trials (once the new ones are written)
-        best = study.best_trial
-        tuned[case] = apply_params(bases[case], best.params)
-        feasible = int(
-            np.sum([t.value is not None and t.value < obj.penalty for t in study.trials])
-        )
-        log(
-            f"{name}: {case.label}: {n_trials} trials in {wall:.1f} s, best {best.value:.4g} "
-            f"({feasible} feasible)"
-        )
-        tuned_rows.append(
-            {
-                "case": case.name,
-                "label": case.label,
-                **case.__dict__,
-                "best_trial": best.number,
-                "best_value": best.value,
-                "feasible_trials": feasible,
-                "trials": n_trials,
-                "runs": trials.attrs["timing"]["runs"],
-                "wall_s": wall,
-                "sampler_s": trials.attrs["timing"]["sampler_s"],
-                "kernel_s": trials.attrs["timing"]["kernel_s"],
-                "params": json.dumps(best.params),
-            }
-        )
+        obj = _noisy_objective(settings, objectives[case], case)
+        tuned[case], row, rows = tune_case(settings, case, bases[case], obj, out, log)
+        tuned_rows.append(row)
+        curve_rows += rows
     tuning_wall = time.perf_counter() - start
-    # 2. held-out evaluation of printed and tuned gains, one kernel call
+    curves = pd.DataFrame(curve_rows)
+    # 2. held-out evaluation of printed and tuned gains, split by split, one kernel call
     runs = []
     for case in cases:
+        samples = heldout_samples(settings, case, bases[case])
         for gains, c in (("printed", bases[case]), ("tuned", tuned[case])):
-            for i, sample in enumerate(heldout_samples(settings, case, c)):
-                runs.append((case, gains, i, c.replace(**sample)))
-    claim1 = tuned.get(Case("aofstsm", "state", "none"))
+            for label, sample in samples:
+                runs.append((case, gains, label, c.replace(**sample)))
+        tuned_set = (
+            [int(s) for s in settings["tuning_seeds"]]
+            if case.noise != "none"
+            else [bases[case].seed]
+        )
+        for i, s in enumerate(tuned_set):  # the tuning condition itself
+            runs.append((case, "tuned", f"tuned_set:{i:04d}", tuned[case].replace(seed=s)))
+    sf = Case("aofstsm", "state", "none")
     beta_runs = []
-    if claim1 is not None:
-        sf = Case("aofstsm", "state", "none")
-        for gains, c in (("printed", bases[sf]), ("tuned", claim1)):
+    if sf in tuned:
+        for gains, c in (("printed", bases[sf]), ("tuned", tuned[sf])):
             for beta in (0.1, 0.5, 0.99):
-                for i, sample in enumerate(heldout_samples(settings, sf, c)):
+                for label, sample in heldout_samples(settings, sf, c):
                     beta_runs.append(
-                        (gains, beta, i, c.replace(**sample, **{"controller.beta": beta}))
+                        (gains, beta, label, c.replace(**sample, **{"controller.beta": beta}))
                     )
     t0 = time.perf_counter()
     results = simulate_batch([c for *_, c in runs] + [c for *_, c in beta_runs])
@@ -192,18 +335,18 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     stale = _parts(out / "heldout")
     writer = dataset.DatasetWriter(out / "heldout", {"aofstsm.study": json.dumps(name)})
     records, now = [], time.time()
-    for job, ((case, gains, i, c), r) in enumerate(zip(runs, results, strict=False)):
-        rec = dataset.Record(
-            job, dataset.run_id(c), [case.name, gains, f"sample={i}"], c, r, None, now
-        )
+    for job, ((case, gains, label, c), r) in enumerate(zip(runs, results, strict=False)):
+        rec = dataset.Record(job, dataset.run_id(c), [case.name, gains, label], c, r, None, now)
         writer.add(rec)
         records.append(rec)
     writer.close()
     _remove(stale)
-    frame = dataset.summary_table(records).to_pandas()
-    frame["case"] = [case.name for case, *_ in runs]
-    frame["gains"] = [g for _, g, *_ in runs]
-    frame["sample"] = [i for *_, i, _ in runs]
+    every = dataset.summary_table(records).to_pandas()
+    every["case"] = [case.name for case, *_ in runs]
+    every["gains"] = [g for _, g, *_ in runs]
+    every["sample"] = [label for *_, label, _ in runs]
+    every["split"] = [label.split(":")[0] for *_, label, _ in runs]
+    frame = every[every["split"] != "tuned_set"].reset_index(drop=True)
     table = _mean_std(frame, ["case", "gains"])
     info = {c.name: c for c in cases}
     table.insert(1, "label", [info[c].label for c in table["case"]])
@@ -217,66 +360,30 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     ]
     table["gains_config"] = [
         json.dumps(
-            {
-                k: _plain(v)
-                for k, v in _gains(bases[info[c]] if g == "printed" else tuned[info[c]]).items()
-            }
+            _gains(
+                bases[info[c]] if g == "printed" else tuned[info[c]], space_of(settings, info[c])
+            )
         )
         for c, g in zip(table["case"], table["gains"], strict=True)
     ]
+    splits_table = _mean_std(every, ["case", "gains", "split"])
+    splits_table.insert(1, "label", [info[c].label for c in splits_table["case"]])
+    gap = generalisation_table(every, info)
     beta_table = pd.DataFrame(
         [
-            {"gains": g, "beta": b, "sample": i, "status": r.status, **r.summary()}
-            for (g, b, i, _), r in zip(beta_runs, results[len(runs) :], strict=True)
+            {"gains": g, "beta": b, "sample": label, "status": r.status, **r.summary()}
+            for (g, b, label, _), r in zip(beta_runs, results[len(runs) :], strict=True)
         ]
     )
     # 3. claims (model §9) over the held-out paired samples
     claims = claim_rows(frame, beta_table, float(bases[cases[0]].T))
-    # 4. Pareto fronts
-    pareto_rows = []
+    # 4. Pareto fronts, once per sampler seed
     t0 = time.perf_counter()
-    p_set = settings.get("pareto") or {}
-    for controller in settings["controllers"]:
-        for feedback, noise in p_set.get("cases", []):
-            case = Case(controller, feedback, noise)
-            base = bases.get(case) or base_config(name, case, overrides)[0]
-            obj = ob.from_app(
-                {
-                    **objectives.get(case, ob.ObjectiveConfig()).__dict__,
-                    "metric": ["rmse_after", "chattering"],
-                    "direction": ["minimize", "minimize"],
-                    "seeds": None,
-                }
-            )
-            study, trials = tune(
-                base,
-                space_of(settings, case),
-                obj,
-                int(p_set["n_trials"]),
-                batch_size=batch,
-                sampler=p_set.get("sampler", "tpe"),
-                seed=int(settings["seed"]),
-            )
-            paths, front = write_pareto(
-                trials,
-                obj.metrics,
-                obj.directions,
-                out / "pareto",
-                name=case.name,
-                penalty=obj.penalty,
-                label=f"{case.label}: Pareto front",
-            )
-            pareto_rows.append(
-                {
-                    "case": case.name,
-                    "label": case.label,
-                    "front": len(front),
-                    "trials": int(p_set["n_trials"]),
-                    "min_rmse_after": float(front["rmse_after"].min()) if len(front) else math.nan,
-                    "min_chattering": float(front["chattering"].min()) if len(front) else math.nan,
-                }
-            )
+    pareto_rows, dominance_rows = pareto_studies(
+        name, settings, overrides, bases, objectives, tau_max, out
+    )
     pareto_wall = time.perf_counter() - t0
+    figures = convergence_figures(curves, {c.name: c for c in cases}, objectives, out)
     wall = time.perf_counter() - start
     meta = {
         "study": name,
@@ -285,35 +392,74 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         "batch_size": batch,
         "sampler": settings.get("sampler", "tpe"),
         "seed": settings["seed"],
+        "sampler_seeds": sampler_seeds,
         "tuning_seeds": settings["tuning_seeds"],
         "heldout_seeds": heldout,
+        "heldout_splits": list(settings.get("heldout_splits") or SPLITS),
         "aggregate": settings.get("aggregate", "mean"),
         "k": settings.get("k", 1.0),
         "objective": objectives[cases[0]].__dict__,
+        "torque_limit": settings.get("torque_limit"),
+        "tau_max": list(tau_max) if tau_max is not None else None,
+        "plateau_rule": cv.PLATEAU_RULE,
         "wall_s": wall,
         "tuning_s": tuning_wall,
         "heldout_s": heldout_wall,
         "pareto_s": pareto_wall,
         "cases": len(cases),
-        "pareto": p_set,
+        "pareto": settings.get("pareto") or {},
         "controllers": list(settings["controllers"]),
+        "noisy_controllers": list(settings.get("noisy_controllers") or settings["controllers"]),
         "feedback": list(settings["feedback"]),
         "noise": list(settings["noise"]),
         "command_line": " ".join(["python experiments/tuned_comparison.py", *overrides]),
+        "T": float(bases[cases[0]].T),
+        "dt": float(bases[cases[0]].dt),
+        "memory": bases[cases[0]].memory.kind,
     }
     files = [
         write_parquet(pd.DataFrame(tuned_rows), out / "tuning.parquet", meta),
+        write_parquet(curves, out / "convergence.parquet", meta),
         write_parquet(table, out / "tuned.parquet", meta),
+        write_parquet(splits_table, out / "heldout_splits.parquet", meta),
+        write_parquet(gap, out / "generalisation.parquet", meta),
         write_parquet(beta_table, out / "claim1_beta.parquet", meta),
         *write_claims(claims, out, meta),
         write_parquet(pd.DataFrame(pareto_rows), out / "pareto.parquet", meta),
+        write_parquet(pd.DataFrame(dominance_rows), out / "pareto_dominance.parquet", meta),
+        *figures,
     ]
     files.append(write_text(report(out), out / "REPORT.md"))
     log(
-        f"{name}: {len(cases)} cases x {n_trials} trials, held-out {len(heldout)} seeds; "
-        f"{wall:.1f} s -> {out}"
+        f"{name}: {len(cases)} cases x {len(sampler_seeds)} sampler seeds x {n_trials} trials, "
+        f"held-out {len(heldout)} samples per split; {wall:.1f} s -> {out}"
     )
     return StudyOutcome(name, table, files)
+
+
+def generalisation_table(every: pd.DataFrame, info: dict) -> pd.DataFrame:
+    """Per case and held-out split: the gap mean(held-out) / mean(tuned set) of the tuned gains'
+    RMSE after the transient, with its bootstrap CI (a diverged run counts as a failure, not a
+    value)."""
+    rows = []
+    tuned = every[every["gains"] == "tuned"]
+    for case, g in tuned.groupby("case", sort=False):
+        ref = g[g["split"] == "tuned_set"]
+        a = np.where(ref["status"] == "ok", ref["rmse_after"], np.nan)
+        for split, h in g[g["split"] != "tuned_set"].groupby("split", sort=False):
+            b = np.where(h["status"] == "ok", h["rmse_after"], np.nan)
+            rows.append(
+                {
+                    "case": case,
+                    "label": info[case].label,
+                    "split": split,
+                    "metric": "rmse_after",
+                    "tuned_mean": float(np.nanmean(a)) if np.isfinite(a).any() else math.nan,
+                    "heldout_mean": float(np.nanmean(b)) if np.isfinite(b).any() else math.nan,
+                    **cv.generalisation_gap(a, b),
+                }
+            )
+    return pd.DataFrame(rows)
 
 
 def _parts(root: Path) -> list[Path]:
@@ -331,31 +477,222 @@ def _plain(v):
     return list(v) if isinstance(v, tuple) else v
 
 
-_GAIN_KEYS = ("N", "k1", "k2", "k1_bar", "k2_bar", "beta", "nu", "gamma1", "rho")
+def _gains(c: RunConfig, space: dict) -> dict:
+    """The value of every searched key of ``space`` in ``c`` (``key[i]``: joint i)."""
+    from aofstsm.tuning.search import _INDEXED, _current
+
+    out = {}
+    for key in space:
+        m = _INDEXED.match(key)
+        name = key if m is None else m["key"]
+        v = _current(c, name)
+        if m is not None and not np.isscalar(v):
+            v = v[int(m["index"])]
+        out[key] = _plain(v)
+    return out
 
 
-def _gains(c: RunConfig) -> dict:
-    g = {k: getattr(c.controller, k) for k in _GAIN_KEYS}
-    if c.observer.feedback == "output":
-        g["L"] = c.observer.L
-    return g
+def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: Path):
+    """Step 5: per controller and Pareto case, one NSGA-II study per sampler seed on (RMSE after
+    the transient, chattering). Returns the rows of ``pareto.parquet`` and
+    ``pareto_dominance.parquet``; writes ``pareto/<case>.parquet`` (every feasible trial of every
+    seed, with ``pareto`` for the pooled front) and one figure per setting."""
+    from aofstsm.tuning.search import pareto_mask, tune
+
+    p_set = settings.get("pareto") or {}
+    metrics = ["rmse_after", "chattering"]
+    ref = np.log10(np.asarray(p_set.get("reference", (0.1, 1.0e6)), dtype=float))
+    rows, fronts = [], {}
+    for controller in settings["controllers"]:
+        for feedback, noise in p_set.get("cases", []):
+            case = Case(controller, feedback, noise)
+            base = bases.get(case)
+            if base is None:
+                base = base_config(name, case, overrides)[0]
+                if tau_max is not None:
+                    base = base.replace(**{"actuator.kind": "limited", "actuator.tau_max": tau_max})
+            obj = ob.from_app(
+                {
+                    **objectives.get(case, ob.ObjectiveConfig()).__dict__,
+                    "metric": metrics,
+                    "direction": ["minimize", "minimize"],
+                    "seeds": None,
+                }
+            )
+            hv, parts = [], []
+            for s in _sampler_seeds(settings):
+                _, trials = tune(
+                    base,
+                    space_of(settings, case),
+                    obj,
+                    int(p_set["n_trials"]),
+                    batch_size=int(settings["batch_size"]),
+                    sampler=p_set.get("sampler", "nsga2"),
+                    seed=s,
+                )
+                trials = trials[trials["status"].eq("ok")].copy()
+                v = trials[metrics].to_numpy(dtype=float)
+                keep = np.all(np.isfinite(v) & (v > 0), axis=1)
+                trials, v = trials[keep].copy(), v[keep]
+                trials["sampler_seed"] = s
+                hv.append(cv.hypervolume_2d(np.log10(v), ref) if len(v) else 0.0)
+                parts.append(trials)
+            pooled = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+            if len(pooled):
+                pooled["pareto"] = pareto_mask(pooled[metrics].to_numpy(float), obj.directions)
+                dataset.write_part(_arrow(pooled), out / "pareto", f"{case.name}.parquet")
+                fronts[case] = pooled.loc[pooled["pareto"], metrics].to_numpy(float)
+            else:
+                fronts[case] = np.empty((0, 2))
+            m, lo, hi = cv.mean_ci(hv)
+            rows.append(
+                {
+                    "case": case.name,
+                    "label": case.label,
+                    "controller": controller,
+                    "setting": f"{PRETTY[feedback]}_{noise}",
+                    "trials": int(p_set["n_trials"]),
+                    "sampler_seeds": len(hv),
+                    "hypervolume": m,
+                    "hv_ci_low": lo,
+                    "hv_ci_high": hi,
+                    "hv_per_seed": json.dumps(hv),
+                    "front": len(fronts[case]),
+                    "min_rmse_after": float(fronts[case][:, 0].min())
+                    if len(fronts[case])
+                    else math.nan,
+                    "min_chattering": float(fronts[case][:, 1].min())
+                    if len(fronts[case])
+                    else math.nan,
+                }
+            )
+    dominance = []
+    for a, b in itertools.permutations(fronts, 2):
+        if (a.feedback, a.noise) == (b.feedback, b.noise):
+            dominance.append(
+                {
+                    "setting": f"{PRETTY[a.feedback]}_{a.noise}",
+                    "a": a.name,
+                    "b": b.name,
+                    "share_of_b_dominated": cv.dominated_share(fronts[a], fronts[b]),
+                    "b_front": len(fronts[b]),
+                }
+            )
+    pareto_figures(fronts, out / "pareto", 10.0**ref)
+    return rows, dominance
+
+
+def _arrow(frame: pd.DataFrame):
+    import pyarrow as pa
+
+    return pa.Table.from_pandas(frame, preserve_index=False)
+
+
+def pareto_figures(fronts: dict, folder: Path, reference=None) -> list[Path]:
+    """One figure per setting: every controller's pooled front on common log axes, and the
+    hypervolume's reference point (the region that counts lies below and left of it)."""
+    from aofstsm.plotting.draw import controller_color, new_figure, paper_style, save_figure
+
+    paths = []
+    for setting in sorted({(c.feedback, c.noise) for c in fronts}):
+        with paper_style():
+            fig, axes = new_figure(1, 1, width="one", row_height=2.6)
+            ax = axes[0, 0]
+            drawn = 0
+            for case, f in fronts.items():
+                if (case.feedback, case.noise) != setting:
+                    continue
+                label = PRETTY[case.controller]
+                if not len(f):
+                    ax.plot([], [], " ", label=f"{label}: no feasible trial")
+                    continue
+                f = f[np.argsort(f[:, 0])]
+                ax.step(
+                    f[:, 0],
+                    f[:, 1],
+                    where="post",
+                    color=controller_color(case.controller),
+                    marker="o",
+                    ms=2.5,
+                    lw=1.0,
+                    label=label,
+                )
+                drawn += 1
+            if drawn:
+                ax.set_xscale("log")
+                ax.set_yscale("log")
+            if reference is not None:
+                ax.plot(*reference, "x", color="0.3", label="hypervolume reference")
+            ax.set_xlabel(AXIS["rmse_after"])
+            ax.set_ylabel(AXIS["chattering"])
+            fb, noise = setting
+            ax.set_title(
+                f"Pareto fronts ({PRETTY[fb]}, {PRETTY[noise]}), pooled over sampler seeds",
+                fontsize="medium",
+            )
+            ax.legend(fontsize="small", loc="best")
+            paths += save_figure(fig, folder / f"{PRETTY[fb]}_{noise}.png")
+    return paths
+
+
+def convergence_figures(
+    curves: pd.DataFrame, cases: dict, objectives: dict, out: Path
+) -> list[Path]:
+    """One figure per case: best-so-far score against trial, the median and the min–max band
+    over sampler seeds, and the plateau window (:data:`aofstsm.tuning.convergence.PLATEAU_RULE`)."""
+    from aofstsm.plotting.draw import controller_color, new_figure, paper_style, save_figure
+
+    paths = []
+    for name, g in curves.groupby("case", sort=False):
+        case = cases[name]
+        penalty = objectives[case].penalty
+        c = g.pivot(index="sampler_seed", columns="trial", values="best").to_numpy(float)
+        c = np.where(c < penalty, c, np.nan)  # failure scores are no point on a log axis
+        band = cv.curve_band(c)
+        trials = np.arange(1, c.shape[1] + 1)
+        flat, imp = cv.plateau(band["median"])
+        color = controller_color(case.controller)
+        with paper_style():
+            fig, axes = new_figure(1, 1, width="one", row_height=2.2)
+            ax = axes[0, 0]
+            ax.fill_between(
+                trials,
+                band["low"],
+                band["high"],
+                color=color,
+                alpha=0.25,
+                lw=0,
+                label=f"min–max over {c.shape[0]} sampler seeds",
+            )
+            ax.plot(trials, band["median"], color=color, lw=1.4, label="median")
+            tail = trials[-1] - math.ceil(cv.PLATEAU_TAIL * len(trials))
+            ax.axvspan(
+                tail + 0.5,
+                trials[-1],
+                color="0.85",
+                zorder=0,
+                label=f"last {100 * cv.PLATEAU_TAIL:g} %: "
+                + (f"{100 * imp:.2g} % better" if math.isfinite(imp) else "no feasible trial"),
+            )
+            if np.isfinite(band["median"]).any() and np.nanmin(band["low"]) > 0:
+                ax.set_yscale("log")
+            noisy = case.noise != "none"
+            ax.set_xlabel("trial")
+            ax.set_ylabel(
+                ("mean + k·std over tuning seeds of " if noisy else "")
+                + "best RMSE after transient [rad]"
+            )
+            ax.set_title(
+                f"{case.label}: plateau {'reached' if flat else 'not reached'}", fontsize="medium"
+            )
+            ax.legend(fontsize="small", loc="upper right")
+            paths += save_figure(fig, out / "figures" / f"convergence_{name}.png")
+    return paths
 
 
 # ----------------------------------------------------------------------------------------------
 # Claims (model §9) on the held-out paired samples
 # ----------------------------------------------------------------------------------------------
-
-
-def heldout_samples(settings: dict, case: Case, config: RunConfig) -> list[dict]:
-    """The held-out samples of a case, the same for every case of its noise group: the held-out
-    noise seeds with noise; without noise (where seeds change nothing) as many draws of the
-    initial condition, sines trajectory and plant perturbation (:mod:`aofstsm.study.compare`)."""
-    from aofstsm.study.compare import NOISE_FREE_FACTORS, draw_samples
-
-    seeds = [int(s) for s in settings["heldout_seeds"]]
-    if case.noise != "none":
-        return [{"seed": s} for s in seeds]
-    return draw_samples(config, NOISE_FREE_FACTORS, len(seeds), int(settings["seed"]))
 
 
 #: The rules of each claim the comparison checks (the same as conf/experiment/claims.yaml).
@@ -377,7 +714,11 @@ def claim_rows(frame: pd.DataFrame, beta_table: pd.DataFrame, horizon: float) ->
     printed and under tuned gains: AOFSTSM against FONFTSM per feedback and noise, and claim 1's
     β = 0.99 against 0.1 and 0.5, each over the held-out paired samples."""
     rows = []
-    factors = {"none": "initial_condition, trajectory, plant", "paper": "noise"}
+    # the samples of every split, each split varying one factor (heldout_samples)
+    factors = {
+        "none": "initial_condition | trajectory | plant, one at a time",
+        "paper": "noise | initial_condition | trajectory | plant, one at a time",
+    }
     for gains in ("printed", "tuned"):
         b = beta_table[beta_table["gains"] == gains] if len(beta_table) else beta_table
         if len(b):
@@ -432,37 +773,44 @@ def _pm(row, col, digits=3):
     return f"{m:.{digits}g} ± {s:.2g}"
 
 
-def _dominated_share(a: np.ndarray, b: np.ndarray) -> float:
-    """Share of the points of front ``b`` that some point of front ``a`` dominates (minimise)."""
-    if not len(b):
-        return math.nan
-    if not len(a):
-        return 0.0
-    hit = [np.any(np.all(a <= p, axis=1) & np.any(a < p, axis=1)) for p in b]
-    return float(np.mean(hit))
+def _read(out: Path, name: str) -> pd.DataFrame:
+    path = out / name
+    return pd.read_parquet(path) if path.exists() else pd.DataFrame()
 
 
-def front_lines(out: Path, pareto: pd.DataFrame) -> list[str]:
-    """What the fronts say about claims 2–3 beyond one tuned point: per setting, how much of
-    FONFTSM's front AOFSTSM's front dominates, and the reverse."""
-    lines = []
-    for setting in sorted({c.split("_", 1)[1] for c in pareto["case"]}):
-        fronts = {}
-        for controller in ("aofstsm", "fonftsm"):
-            path = out / "pareto" / f"{controller}_{setting}.parquet"
-            if path.exists():
-                f = pd.read_parquet(path)
-                fronts[controller] = f.loc[f["pareto"], ["rmse_after", "chattering"]].to_numpy()
-        if len(fronts) == 2:
-            a, f = fronts["aofstsm"], fronts["fonftsm"]
-            lines.append(
-                f"- {setting.replace('_', ', ')}: AOFSTSM's front dominates "
-                f"{100 * _dominated_share(a, f):.0f} % of FONFTSM's front points "
-                f"({len(f)}); FONFTSM's dominates {100 * _dominated_share(f, a):.0f} % of "
-                f"AOFSTSM's ({len(a)}). A claim of less chattering at equal tracking holds "
-                "along the trade-off where the first share is high and the second low."
-            )
-    return lines
+_META_KEYS = (
+    "n_trials",
+    "batch_size",
+    "sampler",
+    "seed",
+    "sampler_seeds",
+    "tuning_seeds",
+    "heldout_seeds",
+    "heldout_splits",
+    "aggregate",
+    "k",
+    "objective",
+    "torque_limit",
+    "tau_max",
+    "plateau_rule",
+    "wall_s",
+    "tuning_s",
+    "heldout_s",
+    "pareto_s",
+    "cases",
+    "pareto",
+    "controllers",
+    "noisy_controllers",
+    "feedback",
+    "noise",
+    "T",
+    "dt",
+    "memory",
+)
+
+
+def _num(v, digits=3) -> str:
+    return f"{v:.{digits}g}" if isinstance(v, (int, float)) and math.isfinite(v) else "–"
 
 
 def report(out, command: str | None = None) -> str:
@@ -479,7 +827,9 @@ def report(out, command: str | None = None) -> str:
         claims = pd.concat(
             [claims, detail.drop(columns=list(claims.columns), errors="ignore")], axis=1
         )
-    pareto = pd.read_parquet(out / "pareto.parquet")
+    pareto = _read(out, "pareto.parquet")
+    dominance = _read(out, "pareto_dominance.parquet")
+    gap = _read(out, "generalisation.parquet")
     meta = {
         k.decode(): v.decode()
         for k, v in (pq.read_schema(out / "tuned.parquet").metadata or {}).items()
@@ -487,37 +837,18 @@ def report(out, command: str | None = None) -> str:
     m = {
         k[len("aofstsm.") :]: json.loads(v)
         for k, v in meta.items()
-        if k.startswith("aofstsm.")
-        and k[len("aofstsm.") :]
-        in (
-            "n_trials",
-            "batch_size",
-            "sampler",
-            "seed",
-            "tuning_seeds",
-            "heldout_seeds",
-            "aggregate",
-            "k",
-            "objective",
-            "wall_s",
-            "tuning_s",
-            "heldout_s",
-            "pareto_s",
-            "cases",
-            "pareto",
-            "controllers",
-            "feedback",
-            "noise",
-        )
+        if k.startswith("aofstsm.") and k[len("aofstsm.") :] in _META_KEYS
     }
-    for key in ("controller", "feedback", "noise"):  # older runs kept only the table
-        m.setdefault(key + ("s" if key == "controller" else ""), list(dict.fromkeys(table[key])))
     versions = json.loads(meta.get("aofstsm.versions", "{}"))
     if command is None and "aofstsm.command_line" in meta:
         command = json.loads(meta["aofstsm.command_line"])
     elif command is None:  # the process's own command line (provenance)
         command = "python experiments/" + meta.get("aofstsm.command", "tuned_comparison.py")
     obj = m["objective"]
+    seeds = m.get("sampler_seeds") or [m["seed"]]
+    tau = m.get("tau_max")
+    rule = m.get("torque_limit") or {}
+    noisy = [PRETTY[c] for c in m.get("noisy_controllers", m["controllers"])]
     lines = [
         "# Tuned comparison: every controller tuned with the same budget",
         "",
@@ -525,28 +856,70 @@ def report(out, command: str | None = None) -> str:
         f"in this folder; rerun it to regenerate this page). aofstsm {versions.get('aofstsm', '?')}"
         f", numba {versions.get('numba', '?')}.",
         "",
-        f"- **Budget:** {m['n_trials']} trials per case ({m['cases']} cases: "
-        f"{' / '.join(PRETTY[c] for c in m['controllers'])} × "
-        f"{' / '.join(PRETTY[c] for c in m['feedback'])} × "
-        f"{' / '.join(PRETTY[c] for c in m['noise'])}), {m['sampler'].upper()} sampler, seed "
-        f"{m['seed']}, {m['batch_size']} trials per kernel call. Wall time "
-        f"{m['wall_s']:.0f} s in all: tuning {m['tuning_s']:.0f} s, held-out evaluation "
-        f"{m['heldout_s']:.1f} s, Pareto studies {m['pareto_s']:.0f} s.",
-        f"- **Objective:** `{obj['metric']}` (RMSE after 1 s, overall), minimised; peak torque "
-        f"above {obj['torque_limit']} N·m scores a penalty (p = {obj['penalty']:.0e}: over the "
-        "limit (p, 2p], diverged (2p, 3p], refused 3p; `aofstsm/tuning/objective.py`). Noisy cases "
-        f"score {m['aggregate']} (k = {m['k']}) over tuning seeds {m['tuning_seeds']}.",
-        f"- **Held out:** printed and tuned gains re-run on {len(m['heldout_seeds'])} paired "
-        f"samples per case: noisy cases on seeds {m['heldout_seeds'][0]}…"
-        f"{m['heldout_seeds'][-1]}; noise-free cases (where a seed changes nothing) on as many "
-        "draws of the initial condition, sines trajectory and plant perturbation (model §9). "
-        "Metrics are mean ± std over the runs that did not diverge; `diverged` counts the others.",
-        "- T = 10 s, dt = 1 ms, RK4, `memory=soe` (model §5; the fastest memory, within 4e-11 of "
-        "the direct GL sum at its default settings), the paper's plant.",
+        f"- **Budget:** {m['n_trials']} trials per case and sampler seed, {len(seeds)} sampler "
+        f"seeds {seeds} ({m['cases']} cases: {' / '.join(PRETTY[c] for c in m['controllers'])} × "
+        f"{' / '.join(PRETTY[c] for c in m['feedback'])} without noise"
+        + (f", {' / '.join(noisy)} also with the paper's noise" if "paper" in m["noise"] else "")
+        + f"), {m['sampler'].upper()} sampler, "
+        f"{m['batch_size']} trials per kernel call. Wall time {m['wall_s']:.0f} s in all: tuning "
+        f"{m['tuning_s']:.0f} s, held-out evaluation {m['heldout_s']:.1f} s, Pareto studies "
+        f"{m['pareto_s']:.0f} s. Every case gets the same trials whatever its number of "
+        "parameters: the trials per dimension differ, and the table of tuning runs gives them.",
+        f"- **Objective:** `{obj['metric']}` (RMSE after the transient, overall), minimised. "
+        f"Failures score a penalty (p = {obj['penalty']:.0e}: diverged (2p, 3p], refused 3p; "
+        f"`aofstsm/tuning/objective.py`). Noisy cases score {m['aggregate']} (k = {m['k']}) over "
+        f"tuning seeds {m['tuning_seeds']}.",
+    ]
+    if tau:
+        lines.append(
+            "- **Torque limit:** a saturation in the loop (`actuator=limited`, model §12), "
+            f"tau_max = ({', '.join(f'{t:.3g}' for t in tau)}) N·m per joint: "
+            f"{rule.get('factor', '?')} × the largest |M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + G(q_d)| "
+            "along the paper's trajectory on the nominal plant, per joint "
+            "(`aofstsm.tuning.convergence.torque_limits`), the same for every run."
+        )
+    else:
+        lines.append(f"- **Torque limit:** objective penalty above {obj['torque_limit']} N·m.")
+    lines += [
+        f"- **Held out:** printed and tuned gains re-run on each split of "
+        f"{len(m['heldout_seeds'])} samples ({', '.join(m.get('heldout_splits', []))}; each split "
+        "varies one factor of model §9, drawn from the study's seed; the noise split only for "
+        "noisy cases, where a seed changes the run), and the tuned gains once more on the tuning "
+        "condition (the tuned set). Metrics are mean ± std over the runs that did not diverge; "
+        "`diverged` counts the others.",
+        f"- T = {_num(m.get('T'))} s, dt = {_num(1e3 * m['dt']) if 'dt' in m else '–'} ms, RK4, "
+        f"`memory={m.get('memory', '?')}` (model §5), the paper's plant.",
+        "",
+        "## Convergence of the tuning",
+        "",
+        f"Plateau rule: {m.get('plateau_rule', cv.PLATEAU_RULE)}. "
+        "`convergence.parquet` holds every trial's score and best-so-far per sampler seed; the "
+        "figures show the median and the min–max band over the seeds.",
+        "",
+        "| case | parameters | trials per dimension | best (all seeds) | seeds' best: median "
+        "[min, max] | improvement in the last quarter | plateau | wall [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for _, r in tuning.iterrows():
+        lines.append(
+            f"| {r['label']} | {r['dimensions']} | {r['trials_per_dimension']:.0f} | "
+            f"{r['best_value']:.4g} | {r['seed_best_median']:.4g} [{r['seed_best_min']:.4g}, "
+            f"{r['seed_best_max']:.4g}] | {_num(100 * r['plateau_improvement'], 2)} % | "
+            f"{'yes' if r['plateau'] else '**no**'} | {r['wall_s']:.1f} |"
+        )
+    n_flat = int(tuning["plateau"].sum())
+    lines += [
+        "",
+        f"{n_flat} of {len(tuning)} cases reach the plateau within the budget. A case without "
+        "one is a lower bound on what its controller can do: its verdicts under tuned gains "
+        "could change with more trials (the budget is bounded by the study's compute limit).",
+        "",
+        *[f"![{r['case']}](figures/convergence_{r['case']}.png)" for _, r in tuning.iterrows()],
         "",
         "## Verdicts on the paper's claims (model §9): printed vs tuned gains",
         "",
-        "From `claims.parquet` (the rules of model §9 over the held-out paired samples; "
+        "From `claims.parquet` (the rules of model §9 over the held-out paired samples of every "
+        "split; "
         + ", ".join(f"{int((claims['verdict'] == v).sum())} {v}" for v in cl.VERDICTS)
         + "):",
         "",
@@ -558,12 +931,12 @@ def report(out, command: str | None = None) -> str:
     lines += [
         "",
         "Claims 2–3 under tuned gains are verdicts on the RMSE-optimal gains of each controller:"
-        " the objective does not weigh chattering (only the torque limit bounds the torque), "
-        "so a chattering term or limit in the objective would change them; the Pareto fronts "
-        "at the end show the whole trade-off, and for which settings one controller's front "
-        "dominates the other's.",
+        " the single-objective tuning does not weigh chattering (the saturation bounds the "
+        "torque); the Pareto fronts below show the whole trade-off.",
+        "",
+        "## Tuned gains and held-out metrics (mean ± std over every held-out split)",
+        "",
     ]
-    lines += ["", "## Tuned gains and held-out metrics (mean ± std)", ""]
     cols = [
         "rmse_after",
         "rmse_after_j1",
@@ -582,70 +955,83 @@ def report(out, command: str | None = None) -> str:
             + " | ".join(_pm(r, c) for c in cols)
             + " |"
         )
-    lines += [
-        "",
-        "Gains of each row (`tuned.parquet`, column `gains_config`; N, L per joint):",
-        "",
-        "| case | gains | N | k1 | k2 | k̄1 | k̄2 | β | ν | γ1 | ρ | L |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-
-    def g(v):
-        if isinstance(v, list):
-            return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
-        return "–" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v))
-
+    lines += ["", "Every searched parameter of each row (`tuned.parquet`, `gains_config`):", ""]
+    lines += ["| case | gains | parameters |", "|---|---|---|"]
     for _, r in table.iterrows():
         gc = json.loads(r["gains_config"])
-        fon = r["controller"] == "fonftsm"
-        lines.append(
-            f"| {r['label']} | {r['gains']} | {g(gc['N'])} | {g(gc['k1'])} | {g(gc['k2'])} | "
-            f"{g(gc['k1_bar'])} | {g(gc['k2_bar'])} | {g(gc['beta'])} | {g(gc['nu'])} | "
-            f"{g(gc['gamma1']) if fon else '–'} | {g(gc['rho']) if fon else '–'} | "
-            f"{g(gc.get('L'))} |"
-        )
-    lines += [
-        "",
-        "## Tuning runs",
-        "",
-        "| case | best score | feasible trials | runs | wall [s] | sampler [s] |",
-        "|---|---|---|---|---|---|",
-    ]
-    for _, r in tuning.iterrows():
-        lines.append(
-            f"| {r['label']} | {r['best_value']:.4g} | {r['feasible_trials']}/"
-            f"{r['trials']} | {r['runs']} | {r['wall_s']:.1f} | {r['sampler_s']:.1f} |"
-        )
-    fon_of = tuning[(tuning["controller"] == "fonftsm") & (tuning["feedback"] == "output")]
-    held = table[table["gains"] == "tuned"].set_index("case")
-    if len(fon_of):
+        cells = ", ".join(f"{k.removeprefix('controller.')} = {_g(v)}" for k, v in gc.items())
+        lines.append(f"| {r['label']} | {r['gains']} | {cells} |")
+    if len(gap):
         lines += [
             "",
-            "**FONFTSM in output feedback.** "
-            + "; ".join(
-                f"{r['label']}: {r['feasible_trials']} of {r['trials']} trials feasible (finite, "
-                f"within the torque limit), best score {r['best_value']:.4g}; its tuned gains "
-                f"diverge on {held.loc[r['case'], 'diverged']} of {held.loc[r['case'], 'runs']} "
-                "held-out seeds"
-                for _, r in fon_of.iterrows()
-            )
-            + ". A best score ≥ p means no trial in the search space was stable within the "
-            "torque limit (evidence: `trials/<case>/`, every trial's status and t_stop).",
+            "## Generalisation gap of the tuned gains",
+            "",
+            "mean RMSE after the transient on a held-out split / on the tuned set (the tuning "
+            "condition: one run without noise, the tuning seeds with noise), with its 95 % "
+            "percentile bootstrap CI (`generalisation.parquet`; a gap > 1 is worse held out). "
+            "Diverged runs are counted, not averaged.",
+            "",
+            "| case | split | tuned set | held out | gap [95 % CI] | n | diverged held out |",
+            "|---|---|---|---|---|---|---|",
         ]
+        for _, r in gap.iterrows():
+            lines.append(
+                f"| {r['label']} | {r['split']} | {_num(r['tuned_mean'])} | "
+                f"{_num(r['heldout_mean'])} | {_num(r['gap'])} [{_num(r['ci_low'])}, "
+                f"{_num(r['ci_high'])}] | {r['n_heldout'] + r['failed_heldout']} | "
+                f"{r['failed_heldout']} |"
+            )
     if len(pareto):
+        ref = (m.get("pareto") or {}).get("reference", [0.1, 1.0e6])
         lines += [
             "",
-            "## Pareto fronts: RMSE after 1 s vs chattering",
+            "## Pareto fronts: RMSE after the transient vs chattering",
             "",
-            "| case | trials | front size | min RMSE after 1 s | min chattering |",
+            f"NSGA-II, {pareto['trials'].iloc[0]} trials per sampler seed and controller. "
+            "Hypervolume on log10 axes (decades², larger is better) up to the reference point "
+            f"RMSE = {ref[0]:g} rad, chattering = {ref[1]:g} N·m/s, mean over the "
+            f"{pareto['sampler_seeds'].iloc[0]} sampler seeds with its 95 % bootstrap CI; fronts "
+            "pooled over the seeds.",
+            "",
+            "| case | hypervolume [95 % CI] | front size | min RMSE after [rad] | "
+            "min chattering [N·m/s] |",
             "|---|---|---|---|---|",
         ]
         for _, r in pareto.iterrows():
             lines.append(
-                f"| {r['label']} | {r['trials']} | {r['front']} | "
-                f"{r['min_rmse_after']:.3g} | {r['min_chattering']:.3g} |"
+                f"| {r['label']} | {_num(r['hypervolume'])} [{_num(r['hv_ci_low'])}, "
+                f"{_num(r['hv_ci_high'])}] | {r['front']} | {_num(r['min_rmse_after'])} | "
+                f"{_num(r['min_chattering'])} |"
             )
-        lines += ["", *front_lines(out, pareto), ""]
-        lines += [f"![{r['case']}](pareto/{r['case']}.png)" for _, r in pareto.iterrows()]
+        if len(dominance):
+            lines += [
+                "",
+                "Dominance: the share of b's pooled front that a's pooled front dominates "
+                "(`pareto_dominance.parquet`); rows with AOFSTSM as a.",
+                "",
+                "| setting | a | b | share of b dominated | b's front |",
+                "|---|---|---|---|---|",
+            ]
+            for _, r in dominance[dominance["a"].str.startswith("aofstsm_")].iterrows():
+                lines.append(
+                    f"| {r['setting']} | {r['a']} | {r['b']} | "
+                    f"{_num(100 * r['share_of_b_dominated'], 2)} % | {r['b_front']} |"
+                )
+        lines += [""] + [
+            f"![Pareto fronts {s}](pareto/{s}.png)" for s in dict.fromkeys(pareto["setting"])
+        ]
     lines.append("")
     return "\n".join(lines)
+
+
+def _pm(row, col, digits=3):
+    m, s = row.get(col, math.nan), row.get(f"{col}_std", math.nan)
+    if not (isinstance(m, float) and math.isfinite(m)):
+        return "–"
+    return f"{m:.{digits}g} ± {s:.2g}"
+
+
+def _g(v):
+    if isinstance(v, list):
+        return "(" + ", ".join(_g(x) for x in v) + ")"
+    return "–" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v))

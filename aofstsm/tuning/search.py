@@ -499,7 +499,7 @@ def write_pareto(
     fig.tight_layout()
     png = out_dir / f"{name}.png"
     tmp = png.with_name(f".{png.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
+    fig.savefig(tmp, dpi=200)
     plt.close(fig)
     tmp.replace(png)
     paths.append(png)

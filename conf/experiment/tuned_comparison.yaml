@@ -1,48 +1,61 @@
 # @package _global_
-# The fair comparison: AOFSTSM, OFSTSM and FONFTSM, each in SF and OF, without noise and with
-# the paper's noise, each tuned on its own gains with the same trial budget, sampler and
-# objective, then re-run on held-out seeds (aofstsm/study/comparison.py):
+# The fair comparison: AOFSTSM, OFSTSM, FONFTSM and the baselines STA, boundary-layer SMC and
+# computed-torque PD, each in SF and OF, each tuned on every parameter it reads with the same
+# trial budget, sampler and objective over several sampler seeds, under an in-loop torque
+# saturation from the arm, then re-run on held-out splits (aofstsm/study/comparison.py):
 #   python experiments/tuned_comparison.py        # -> experiments/results/tuned_comparison/
 #   aofstsm experiment=tuned_comparison           # the same, into Hydra's run folder
-#   aofstsm experiment=tuned_comparison study.n_trials=64 study.pareto.n_trials=32   # quick look
+#   aofstsm experiment=tuned_comparison study.n_trials=32 study.pareto.n_trials=32   # quick look
 defaults:
   - override /memory: soe      # O(1) per step (model §5): the fastest memory
   - override /output: summary
+  - override /actuator: limited  # tau_max per joint set by study.torque_limit (below)
 
-# The objective every case is tuned on: RMSE after 1 s; peak |tau| above the limit scores a
-# penalty (aofstsm/tuning/objective.py). 1000 N m admits the README's N = diag(0.5, 5) run (586 N m)
-# and excludes torque spikes of 1e3-1e5 N m such as FONFTSM's at the printed gains.
+# The objective every case is tuned on: RMSE after 1 s. The torque bound is the actuator's
+# saturation in the loop (study.torque_limit), not a penalty.
 objective:
   metric: rmse_after
   direction: minimize
-  torque_limit: 1000.0
+  torque_limit: null
 
 study:
   name: tuned_comparison
   kind: tuned_comparison
-  title: "Tuned comparison: AOFSTSM, OFSTSM, FONFTSM with the same budget"
-  controllers: [aofstsm, ofstsm, fonftsm]
+  title: "Tuned comparison: AOFSTSM, OFSTSM, FONFTSM and three baselines with the same budget"
+  controllers: [aofstsm, ofstsm, fonftsm, sta, boundary_layer, computed_torque]
   feedback: [state, output]
   noise: [none, paper]
-  n_trials: 384          # per case, the same for every controller
-  batch_size: 64         # trials per kernel call
+  # The baselines are tuned without noise only: the noisy cases cost one run per tuning seed,
+  # and the paper's claims (model §9) compare AOFSTSM with FONFTSM, not with the baselines.
+  noisy_controllers: [aofstsm, ofstsm, fonftsm]
+  n_trials: 96           # per case and sampler seed, the same for every controller
+  batch_size: 48         # trials per kernel call
   sampler: tpe
-  seed: 2024
-  tuning_seeds: [0, 1, 2]   # noisy cases: the score is mean + k std over these
+  seed: 2024             # the held-out draws
+  sampler_seeds: [0, 1, 2, 3, 4]
+  tuning_seeds: [0, 1]   # noisy cases: the score is mean + k std over these
   aggregate: mean_std
   k: 1.0
-  # 30 paired held-out samples per case: these noise seeds with noise; without noise as many
-  # draws of initial condition, sines trajectory and plant perturbation (model §9)
+  # actuator.tau_max per joint = factor x the peak |M q̈_d + C q̇_d + G| along the paper's
+  # trajectory on the nominal plant (aofstsm.tuning.convergence.torque_limits)
+  torque_limit:
+    factor: 2.0
+  # Held-out splits, each its own: noise seeds (noisy cases only: without noise a seed changes
+  # nothing), initial condition, trajectory (random sines), plant (±20 % on m1 … l2), drawn
+  # from `seed`; n samples per split and case.
   heldout_seeds: [100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114,
-                  115, 116, 117, 118, 119, 120, 121, 122, 123, 124, 125, 126, 127, 128, 129]
-  pareto:                # per controller: RMSE after 1 s vs chattering (NSGA-II, one
-    n_trials: 256        # generation of batch_size per kernel call)
+                  115, 116, 117, 118, 119]
+  heldout_splits: [noise, initial_condition, trajectory, plant]
+  pareto:                # per controller: RMSE after 1 s vs chattering, NSGA-II, one
+    n_trials: 64         # generation of batch_size per kernel call, per sampler seed
     sampler: nsga2
-    cases: [[state, none], [output, paper]]
-  # Each controller's own gains ([low, high] uniform, [low, high, log] log-uniform).
-  # N per joint: joint 2's inertia is ~50x joint 1's (README).
+    cases: [[state, none]]
+    # hypervolume on log10 axes up to this point (RMSE after 1 s [rad], chattering [N m/s])
+    reference: [0.1, 1.0e6]
+  # Each controller's parameters ([low, high] uniform, [low, high, log] log-uniform); every
+  # parameter the controller reads is searched. N per joint: joint 2's inertia is ~50x joint 1's.
   space:
-    common:
+    aofstsm:
       "controller.N[0]": [0.01, 20.0, log]
       "controller.N[1]": [0.01, 50.0, log]
       controller.k1: [1.0, 200.0, log]
@@ -51,8 +64,49 @@ study:
       controller.k2_bar: [1.0, 200.0, log]
       controller.beta: [0.05, 0.99]
       controller.nu: [0.5, 0.95]
-    fonftsm:                 # the reconstruction's own exponents (model §6)
+      controller.zeta: [0.001, 10.0, log]      # dead zone of the adaptive law (eq. 34)
+      controller.gamma: [0.0001, 1.0, log]     # adaptation rate of ς̂
+      "controller.sigma_hat0[0]": [0.01, 100.0, log]
+      "controller.sigma_hat0[1]": [0.01, 100.0, log]
+    ofstsm:                  # ς̂ held at the known bound ς = sigma_hat0: no ζ, γ
+      "controller.N[0]": [0.01, 20.0, log]
+      "controller.N[1]": [0.01, 50.0, log]
+      controller.k1: [1.0, 200.0, log]
+      controller.k2: [0.5, 100.0, log]
+      controller.k1_bar: [0.01, 10.0, log]
+      controller.k2_bar: [1.0, 200.0, log]
+      controller.beta: [0.05, 0.99]
+      controller.nu: [0.5, 0.95]
+      "controller.sigma_hat0[0]": [0.01, 100.0, log]
+      "controller.sigma_hat0[1]": [0.01, 100.0, log]
+    fonftsm:                 # the reconstruction's own exponents and rate (model §6)
+      "controller.N[0]": [0.01, 20.0, log]
+      "controller.N[1]": [0.01, 50.0, log]
+      controller.k1: [1.0, 200.0, log]
+      controller.k2: [0.5, 100.0, log]
+      controller.k1_bar: [0.01, 10.0, log]
+      controller.k2_bar: [1.0, 200.0, log]
+      controller.beta: [0.05, 0.99]
+      controller.nu: [0.5, 0.95]             # γ2 = ν
       controller.gamma1: [1.05, 3.0]
       controller.rho: [0.1, 0.95]
+      controller.mu: [0.0001, 1.0, log]        # adaptation rate of K̂2
+    sta:
+      "controller.N[0]": [0.01, 20.0, log]
+      "controller.N[1]": [0.01, 50.0, log]
+      controller.k1: [1.0, 200.0, log]
+      controller.k2: [0.5, 100.0, log]
+      controller.k2_bar: [1.0, 200.0, log]
+    boundary_layer:
+      "controller.N[0]": [0.01, 20.0, log]
+      "controller.N[1]": [0.01, 50.0, log]
+      controller.k1: [1.0, 200.0, log]
+      controller.k2_bar: [1.0, 200.0, log]
+      controller.params.phi: [0.0001, 1.0, log]
+    computed_torque:
+      "controller.params.kp[0]": [1.0, 10000.0, log]
+      "controller.params.kp[1]": [1.0, 10000.0, log]
+      "controller.params.kd[0]": [1.0, 1000.0, log]
+      "controller.params.kd[1]": [1.0, 1000.0, log]
     output:                  # the differentiator's Lipschitz constant (model §4)
       observer.L: [100.0, 100000.0, log]
