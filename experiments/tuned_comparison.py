@@ -7,8 +7,9 @@ Tunes AOFSTSM, OFSTSM, FONFTSM (SF/OF x no noise/paper noise) and the baselines 
 CT-PD (SF/OF, no noise) with the same budget over several sampler seeds, under an in-loop torque
 saturation from the arm; re-runs printed and tuned gains on held-out splits, checks the paper's
 claims under both, draws each controller's Pareto front and the best-so-far curves, and writes
-everything (Parquet, PNG, REPORT.md) into ``experiments/results/tuned_comparison/``; then regenerates ``experiments/TUNED.md`` from that
-report. With ``--out`` nothing committed is touched.
+everything (Parquet, PNG, REPORT.md) into ``experiments/results/tuned_comparison/``; then
+regenerates ``experiments/TUNED.md`` from that report. With ``--out`` nothing committed is
+touched.
 """
 
 import sys
