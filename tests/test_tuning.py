@@ -360,65 +360,114 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     import pandas as pd
 
     from aofstsm.study import run_study
+    from aofstsm.study.comparison import Case, base_config, space_of
+    from aofstsm.study.definitions import study_settings
+    from aofstsm.tuning.convergence import torque_limits
+    from aofstsm.tuning.search import apply_params
 
     overrides = [
-        "study.controllers=[aofstsm,fonftsm]",
+        "study.controllers=[aofstsm,fonftsm,sta]",
         "study.feedback=[state]",
         "study.noise=[none]",
         "study.n_trials=6",
         "study.batch_size=3",
+        "study.sampler_seeds=[0,1]",
         "study.heldout_seeds=[1,2]",
+        "study.heldout_splits=[initial_condition,plant]",
         "study.pareto.n_trials=6",
         "study.pareto.cases=[[state,none]]",
         "T=1.5",
         "metrics.transient=0.5",
     ]
     outcome = run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
+    settings = study_settings("tuned_comparison", overrides)
     table = pd.read_parquet(tmp_path / "tuned.parquet")
     tuning = pd.read_parquet(tmp_path / "tuning.parquet")
-    assert set(table["gains"]) == {"printed", "tuned"} and len(table) == 4
-    assert (table["runs"] == 2).all()
+    assert set(table["gains"]) == {"printed", "tuned"} and len(table) == 6
+    assert (table["runs"] == 4).all()  # 2 splits x 2 samples
     held = load(tmp_path / "heldout")
-    # the table's means are the held-out rows' means (noise-free: every seed the same)
-    for _, row in table.iterrows():
-        ok = held[(held["controller.kind"] == row["controller"]) & (held["status"] == "ok")]
-        if row["gains"] == "printed":
-            ok = ok[ok["controller.k1"] == 20.0]
-        else:
-            ok = ok[ok["controller.k1"] != 20.0]
-        if len(ok):
-            assert row["rmse_after"] == pytest.approx(ok["rmse_after"].mean())
-    # the tuned gains reproduce the best trial's score on the tuning config (the held-out
-    # samples vary the initial condition, trajectory and plant, so they score differently)
-    from aofstsm.study.comparison import Case, base_config
-    from aofstsm.tuning.search import apply_params
-
+    # the saturation is in every run, from the arm's inverse dynamics (factor 2)
+    base, _ = base_config("tuned_comparison", Case("aofstsm", "state", "none"), overrides)
+    tau = torque_limits(base, 2.0)
+    assert (held["actuator.kind"] == "limited").all()
+    assert (held["peak_torque"] <= max(tau) * (1 + 1e-12)).all()
+    # every parameter the controller reads is searched, and each seed ran every trial
+    assert (tuning["sampler_seeds"] == 2).all()
+    for _, t in tuning.iterrows():
+        case = Case(t["controller"], t["feedback"], t["noise"])
+        space = space_of(settings, case)
+        assert t["dimensions"] == len(space) and set(json.loads(t["params"])) == set(space)
+    assert set(space_of(settings, Case("aofstsm", "state", "none"))) >= {
+        "controller.zeta",
+        "controller.gamma",
+        "controller.sigma_hat0[0]",
+    }
+    # best-so-far curves: the running minimum of each seed's trial scores, in trial order
+    curves = pd.read_parquet(tmp_path / "convergence.parquet")
+    assert len(curves) == 3 * 2 * 6
+    for (_, _), g in curves.groupby(["case", "sampler_seed"]):
+        g = g.sort_values("trial")
+        running = [min(g["value"].iloc[: i + 1]) for i in range(len(g))]
+        assert g["best"].tolist() == running
+        trial_rows = g["value"].tolist()
+        assert len(trial_rows) == 6
+    best_of_case = curves.groupby("case")["value"].min()
+    for _, t in tuning.iterrows():
+        assert t["best_value"] == best_of_case[t["case"]]
+        for _, suffix in (("png", ".png"),):
+            assert (tmp_path / "figures" / f"convergence_{t['case']}{suffix}").exists()
+    # the tuned gains reproduce the best trial's score on the tuning config
     for _, t in tuning.iterrows():
         if t["best_value"] < 1e6:
             case = Case(t["controller"], t["feedback"], t["noise"])
             base, _ = base_config("tuned_comparison", case, overrides)
+            base = base.replace(**{"actuator.kind": "limited", "actuator.tau_max": tau})
             again = aofstsm.simulate(apply_params(base, json.loads(t["params"])))
             assert again.overall["rmse_after"] == pytest.approx(t["best_value"], rel=1e-9)
-        assert json.loads(t["params"])
-    assert held["plant.m1"].nunique() > 1  # noise-free held-out: the plant is drawn
+    assert held["plant.m1"].nunique() > 1  # the plant split draws the plant
+    # generalisation gap: held-out mean over tuned-set mean, per split
+    gap = pd.read_parquet(tmp_path / "generalisation.parquet")
+    assert set(gap["split"]) == {"initial_condition", "plant"} and len(gap) == 6
+    ok = gap["failed_heldout"] == 0
+    np.testing.assert_allclose(
+        gap.loc[ok, "gap"], gap.loc[ok, "heldout_mean"] / gap.loc[ok, "tuned_mean"]
+    )
     from aofstsm.study import claims as cl
 
     claims = pd.read_parquet(tmp_path / "claims.parquet")
     assert tuple(claims.columns) == cl.COLUMNS and set(claims["claim"]) == {"1", "2", "C"}
     assert {c.split(" gains")[0] for c in claims["case"]} == {"printed", "tuned"}
-    assert (claims["n"] == 2).all()  # the held-out paired samples
+    assert (claims["n"] == 4).all()  # the held-out paired samples of both splits
+    # Pareto: the pooled front is exactly the non-dominated feasible trials (checked pairwise)
+    pareto = pd.read_parquet(tmp_path / "pareto.parquet")
+    assert len(pareto) == 3 and (pareto["sampler_seeds"] == 2).all()
+    for case in ("aofstsm_SF_none", "fonftsm_SF_none", "sta_SF_none"):
+        f = pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")
+        v = f[["rmse_after", "chattering"]].to_numpy()
+        for k, row in enumerate(v):
+            beaten = any(
+                (o[0] <= row[0] and o[1] <= row[1]) and (o[0] < row[0] or o[1] < row[1]) for o in v
+            )
+            assert bool(f["pareto"].iloc[k]) == (not beaten)
+    assert (tmp_path / "pareto" / "SF_none.png").exists()
+    hv = pareto["hv_per_seed"].map(json.loads)
+    assert all(
+        lo <= m <= hi
+        for m, lo, hi in zip(
+            pareto["hypervolume"], pareto["hv_ci_low"], pareto["hv_ci_high"], strict=True
+        )
+    )
+    assert all(np.isclose(np.mean(h), m) for h, m in zip(hv, pareto["hypervolume"], strict=True))
     report = (tmp_path / "REPORT.md").read_text()
-    assert "6 trials per case" in report
+    assert "6 trials per case and sampler seed, 2 sampler seeds" in report
+    assert "Plateau rule" in report and f"{tau[1]:.3g}" in report
     for _, r in claims.iterrows():  # the verdicts are the claims table's rows
         assert f"| {r['claim']} | {r['case']} | {r['metric']} | {r['a']} | {r['b']} |" in report
-    for case in ("aofstsm_SF_none", "fonftsm_SF_none"):
-        assert (tmp_path / "pareto" / f"{case}.png").exists()
-        assert pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")["pareto"].dtype == bool
-    assert len(outcome.table) == 4
+    assert len(outcome.table) == 6
     # a rerun replaces its datasets instead of adding to them
     run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
-    assert len(load(tmp_path / "heldout")) == 8  # 2 cases x (printed, tuned) x 2 samples
-    assert len(load(tmp_path / "trials" / "aofstsm_SF_none")) == 6
+    assert len(load(tmp_path / "heldout")) == 3 * 2 * 4 + 3  # + the tuned set, one run per case
+    assert len(load(tmp_path / "trials" / "aofstsm_SF_none" / "sampler_seed=0")) == 6
 
 
 def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
