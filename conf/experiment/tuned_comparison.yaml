@@ -28,8 +28,8 @@ study:
   # The baselines are tuned without noise only: the noisy cases cost one run per tuning seed,
   # and the paper's claims (model §9) compare AOFSTSM with FONFTSM, not with the baselines.
   noisy_controllers: [aofstsm, ofstsm, fonftsm]
-  n_trials: 96           # per case and sampler seed, the same for every controller
-  batch_size: 48         # trials per kernel call
+  n_trials: 128          # per case and sampler seed, the same for every controller
+  batch_size: 32         # trials per kernel call: 4 TPE fits per sampler seed
   sampler: tpe
   seed: 2024             # the held-out draws
   sampler_seeds: [0, 1, 2, 3, 4]
