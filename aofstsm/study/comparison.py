@@ -502,7 +502,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
     p_set = settings.get("pareto") or {}
     metrics = ["rmse_after", "chattering"]
     ref = np.log10(np.asarray(p_set.get("reference", (0.1, 1.0e6)), dtype=float))
-    rows, fronts = [], {}
+    rows, fronts, seed_fronts = [], {}, {}
     for controller in settings["controllers"]:
         for feedback, noise in p_set.get("cases", []):
             case = Case(controller, feedback, noise)
@@ -537,6 +537,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                 trials["sampler_seed"] = s
                 hv.append(cv.hypervolume_2d(np.log10(v), ref) if len(v) else 0.0)
                 parts.append(trials)
+                seed_fronts.setdefault(case, []).append(v[pareto_mask(v, obj.directions)])
             pooled = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
             if len(pooled):
                 pooled["pareto"] = pareto_mask(pooled[metrics].to_numpy(float), obj.directions)
@@ -569,6 +570,12 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
     dominance = []
     for a, b in itertools.permutations(fronts, 2):
         if (a.feedback, a.noise) == (b.feedback, b.noise):
+            # per sampler seed: seed i's front of a against seed i's front of b
+            per_seed = [
+                cv.dominated_share(fa, fb)
+                for fa, fb in zip(seed_fronts.get(a, []), seed_fronts.get(b, []), strict=True)
+            ]
+            mean, lo, hi = cv.mean_ci(per_seed)
             dominance.append(
                 {
                     "setting": f"{PRETTY[a.feedback]}_{a.noise}",
@@ -576,6 +583,9 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                     "b": b.name,
                     "share_of_b_dominated": cv.dominated_share(fronts[a], fronts[b]),
                     "b_front": len(fronts[b]),
+                    "per_seed_mean": mean,
+                    "per_seed_ci_low": lo,
+                    "per_seed_ci_high": hi,
                 }
             )
     pareto_figures(fronts, out / "pareto", 10.0**ref)
@@ -1006,16 +1016,23 @@ def report(out, command: str | None = None) -> str:
         if len(dominance):
             lines += [
                 "",
-                "Dominance: the share of b's pooled front that a's pooled front dominates "
-                "(`pareto_dominance.parquet`); rows with AOFSTSM as a.",
+                "Dominance: the share of b's pooled front that a's pooled front dominates, and "
+                "the same share per sampler seed (seed i's fronts) as a mean with its 95 % "
+                "bootstrap CI (`pareto_dominance.parquet`); rows with AOFSTSM as a or b.",
                 "",
-                "| setting | a | b | share of b dominated | b's front |",
-                "|---|---|---|---|---|",
+                "| setting | a | b | share of b dominated (pooled) | per seed [95 % CI] | "
+                "b's front |",
+                "|---|---|---|---|---|---|",
             ]
-            for _, r in dominance[dominance["a"].str.startswith("aofstsm_")].iterrows():
+            mine = dominance["a"].str.startswith("aofstsm_") | dominance["b"].str.startswith(
+                "aofstsm_"
+            )
+            for _, r in dominance[mine].iterrows():
                 lines.append(
                     f"| {r['setting']} | {r['a']} | {r['b']} | "
-                    f"{_num(100 * r['share_of_b_dominated'], 2)} % | {r['b_front']} |"
+                    f"{_num(100 * r['share_of_b_dominated'], 2)} % | "
+                    f"{_num(100 * r['per_seed_mean'], 2)} % [{_num(100 * r['per_seed_ci_low'], 2)}"
+                    f", {_num(100 * r['per_seed_ci_high'], 2)}] | {r['b_front']} |"
                 )
         lines += [""] + [
             f"![Pareto fronts {s}](pareto/{s}.png)" for s in dict.fromkeys(pareto["setting"])
