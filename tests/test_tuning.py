@@ -390,7 +390,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     base, _ = base_config("tuned_comparison", Case("aofstsm", "state", "none"), overrides)
     tau = torque_limits(base, 2.0)
     assert (held["actuator.kind"] == "limited").all()
-    assert (held["peak_torque"] <= max(tau) * (1 + 1e-12)).all()
+    for j, limit in enumerate(tau, start=1):  # the applied torque never exceeds its joint's
+        assert (held[f"peak_torque_j{j}"] <= limit * (1 + 1e-12)).all()
     # every parameter the controller reads is searched, and each seed ran every trial
     assert (tuning["sampler_seeds"] == 2).all()
     for _, t in tuning.iterrows():
