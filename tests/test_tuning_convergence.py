@@ -137,3 +137,13 @@ def test_mean_ci():
     assert m == 3.0 and 1.0 <= lo < 3.0 < hi <= 5.0
     assert cv.mean_ci([2.0, 2.0]) == (2.0, 2.0, 2.0)
     assert all(math.isnan(x) for x in cv.mean_ci([math.nan]))
+
+
+def test_at_bound_flags_values_near_an_end_of_their_range():
+    from aofstsm.study.comparison import at_bound
+
+    space = {"a": (1.0, 100.0, "log"), "b": (0.0, 1.0), "c": (0.0, 1.0), "d": [1, 2]}
+    params = {"a": 95.0, "b": 0.5, "c": 0.015, "d": 1}
+    # a: log position ln 95 / ln 100 = 0.989 > 0.98; c: 0.015 < 0.02
+    assert at_bound(params, space) == ["a", "c"]
+    assert at_bound({"a": 90.0}, space) == []  # log position 0.977

@@ -241,8 +241,26 @@ def tune_case(settings, case, base, obj, out: Path, log=print):
         "sampler_s": timing["sampler_s"],
         "kernel_s": timing["kernel_s"],
         "params": json.dumps(trial.params),
+        "at_bound": json.dumps(at_bound(trial.params, space)),
     }
     return apply_params(base, trial.params), row, rows
+
+
+def at_bound(params: dict, space: dict, within: float = 0.02) -> list[str]:
+    """The searched keys whose value lies within ``within`` of either end of its range (in
+    log coordinates for a log range): where the optimum may lie outside the search space."""
+    out = []
+    for key, spec in space.items():
+        if not (isinstance(spec, tuple) and len(spec) >= 2 and key in params):
+            continue
+        low, high = float(spec[0]), float(spec[1])
+        v = float(params[key])
+        if len(spec) == 3 and spec[2] == "log":
+            low, high, v = math.log(low), math.log(high), math.log(v)
+        x = (v - low) / (high - low)
+        if x < within or x > 1.0 - within:
+            out.append(key)
+    return out
 
 
 def split_samples(settings: dict, case: Case, config: RunConfig, split: str) -> list[dict]:
@@ -907,22 +925,28 @@ def report(out, command: str | None = None) -> str:
         "figures show the median and the min–max band over the seeds.",
         "",
         "| case | parameters | trials per dimension | best (all seeds) | seeds' best: median "
-        "[min, max] | improvement in the last quarter | plateau | wall [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "[min, max] | improvement in the last quarter | plateau | best at a bound | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in tuning.iterrows():
+        edge = json.loads(r["at_bound"]) if "at_bound" in r else []
         lines.append(
             f"| {r['label']} | {r['dimensions']} | {r['trials_per_dimension']:.0f} | "
             f"{r['best_value']:.4g} | {r['seed_best_median']:.4g} [{r['seed_best_min']:.4g}, "
             f"{r['seed_best_max']:.4g}] | {_num(100 * r['plateau_improvement'], 2)} % | "
-            f"{'yes' if r['plateau'] else '**no**'} | {r['wall_s']:.1f} |"
+            f"{'yes' if r['plateau'] else '**no**'} | "
+            f"{', '.join(k.removeprefix('controller.') for k in edge) or '–'} | "
+            f"{r['wall_s']:.1f} |"
         )
     n_flat = int(tuning["plateau"].sum())
     lines += [
         "",
         f"{n_flat} of {len(tuning)} cases reach the plateau within the budget. A case without "
         "one is a lower bound on what its controller can do: its verdicts under tuned gains "
-        "could change with more trials (the budget is bounded by the study's compute limit).",
+        "could change with more trials (the budget is bounded by the study's compute limit). "
+        "'Best at a bound' lists the parameters of the best trial within 2 % of an end of their "
+        "range (log coordinates for a log range), where the optimum may lie outside the search "
+        "space.",
         "",
         *[f"![{r['case']}](figures/convergence_{r['case']}.png)" for _, r in tuning.iterrows()],
         "",
