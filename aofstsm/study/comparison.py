@@ -619,7 +619,13 @@ def _arrow(frame: pd.DataFrame):
 def pareto_figures(fronts: dict, folder: Path, reference=None) -> list[Path]:
     """One figure per setting: every controller's pooled front on common log axes, and the
     hypervolume's reference point (the region that counts lies below and left of it)."""
-    from aofstsm.plotting.draw import controller_color, new_figure, paper_style, save_figure
+    from aofstsm.plotting.draw import (
+        controller_color,
+        legend_below,
+        new_figure,
+        paper_style,
+        save_figure,
+    )
 
     paths = []
     for setting in sorted({(c.feedback, c.noise) for c in fronts}):
@@ -658,7 +664,7 @@ def pareto_figures(fronts: dict, folder: Path, reference=None) -> list[Path]:
                 f"Pareto fronts ({PRETTY[fb]}, {PRETTY[noise]}), pooled over sampler seeds",
                 fontsize="medium",
             )
-            ax.legend(fontsize="small", loc="best")
+            legend_below(fig, axes)  # never over the data
             paths += save_figure(fig, folder / f"{PRETTY[fb]}_{noise}.png")
     return paths
 
@@ -668,7 +674,13 @@ def convergence_figures(
 ) -> list[Path]:
     """One figure per case: best-so-far score against trial, the median and the min–max band
     over sampler seeds, and the plateau window (:data:`aofstsm.tuning.convergence.PLATEAU_RULE`)."""
-    from aofstsm.plotting.draw import controller_color, new_figure, paper_style, save_figure
+    from aofstsm.plotting.draw import (
+        controller_color,
+        legend_below,
+        new_figure,
+        paper_style,
+        save_figure,
+    )
 
     paths = []
     for name, g in curves.groupby("case", sort=False):
@@ -713,7 +725,7 @@ def convergence_figures(
             ax.set_title(
                 f"{case.label}: plateau {'reached' if flat else 'not reached'}", fontsize="medium"
             )
-            ax.legend(fontsize="small", loc="upper right")
+            legend_below(fig, axes, ncol=1)
             paths += save_figure(fig, out / "figures" / f"convergence_{name}.png")
     return paths
 
