@@ -904,7 +904,11 @@ def report(out, command: str | None = None) -> str:
         f"{m['batch_size']} trials per kernel call. Wall time {m['wall_s']:.0f} s in all: tuning "
         f"{m['tuning_s']:.0f} s, held-out evaluation {m['heldout_s']:.1f} s, Pareto studies "
         f"{m['pareto_s']:.0f} s. Every case gets the same trials whatever its number of "
-        "parameters: the trials per dimension differ, and the table of tuning runs gives them.",
+        "parameters: the trials per dimension differ, and the table of tuning runs gives them. "
+        "The trade-off that keeps the study within 15 min on a 2-core machine: the baselines "
+        "are tuned without noise only, noisy cases are scored over "
+        f"{len(m['tuning_seeds'])} tuning seeds, and the budget per seed is "
+        f"{m['n_trials']} trials (raise `study.n_trials` where a case shows no plateau).",
         f"- **Objective:** `{obj['metric']}` (RMSE after the transient, overall), minimised. "
         f"Failures score a penalty (p = {obj['penalty']:.0e}: diverged (2p, 3p], refused 3p; "
         f"`aofstsm/tuning/objective.py`). Noisy cases score {m['aggregate']} (k = {m['k']}) over "
