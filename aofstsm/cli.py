@@ -89,6 +89,16 @@ def run_job(
                 root, job, rid, overrides, config, failed, metadata=metadata, by_number=by_number
             )
         raise
+    except KeyboardInterrupt as err:  # Ctrl-C while it compiles: the run is kept as interrupted
+        if root is not None:
+            from aofstsm.engine.run import NOT_STARTED, _unfinished
+
+            stopped = _unfinished(config, "interrupted", NOT_STARTED)
+            dataset.write_job(
+                root, job, rid, overrides, config, stopped, metadata=metadata, by_number=by_number
+            )
+            err.root = root
+        raise
     out(ready_line(info))
     start = time.perf_counter()
     try:
@@ -262,6 +272,18 @@ def _refuse_empty_plant_file() -> None:
         raise ConfigError("plant", choice, f"a plant file that defines the arm; {where} is empty")
 
 
+def _resume_command(root) -> str:
+    """This command again with ``resume=true``, into the same directory (a single run's
+    default directory is a new timestamped one)."""
+    import shlex
+
+    args = [a for a in sys.argv[1:] if not a.startswith("resume=")]
+    key = "hydra.sweep.dir" if {"-m", "--multirun"} & set(args) else "hydra.run.dir"
+    if not any(a.startswith(key + "=") for a in args):
+        args.append(f"{key}={root}")
+    return shlex.join(["aofstsm", *args, "resume=true"])
+
+
 def _say(err: BaseException) -> str:
     """One line for an error at the boundary (Hydra composition, YAML, a config file)."""
     import yaml
@@ -318,7 +340,10 @@ def main():
 
         signum = getattr(err, "signum", signal.SIGINT)
         where = (
-            f"; the run is recorded as interrupted in {err.root}" if hasattr(err, "root") else ""
+            f"; the run is recorded as interrupted in {err.root}; resume with: "
+            f"{_resume_command(err.root)}"
+            if hasattr(err, "root")
+            else ""
         )
         print(f"aofstsm: stopped by {signal.Signals(signum).name}{where}", file=sys.stderr)
         sys.exit(EXIT_STATUS.get(signum, 130))

@@ -410,17 +410,18 @@ def ensure_compiled(
         config = cfg.RunConfig()
     key = members(config) if kernel is None else kernel
     if key not in _compile_info:
-        precompile.wait(key)  # a child compiling it: then it loads from the cache
-        tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
-        args = kernel_args([tiny], key)
-        hits_before, _ = _kernel_cache_counts(args)
-        start = time.perf_counter()
-        try:
-            call_kernel(args)
-        except numba.core.errors.NumbaError as err:
-            if family.debug():
-                raise
-            raise _compile_error(err, key) from None
+        with stop.compiling():  # a stop requested meanwhile waits for the compile, and says so
+            precompile.wait(key)  # a child compiling it: then it loads from the cache
+            tiny = config.replace(T=config.dt, output=cfg.OutputConfig(timeseries=False))
+            args = kernel_args([tiny], key)
+            hits_before, _ = _kernel_cache_counts(args)
+            start = time.perf_counter()
+            try:
+                call_kernel(args)
+            except numba.core.errors.NumbaError as err:
+                if family.debug():
+                    raise
+                raise _compile_error(err, key) from None
         seconds = time.perf_counter() - start
         hits, _ = _kernel_cache_counts(args)
         _compile_info[key] = CompileInfo(seconds, hits > hits_before)
@@ -514,6 +515,10 @@ def _chunks(indices: list[int], bytes_per_run: int) -> Iterable[list[int]]:
     )
     for start in range(0, len(indices), size):
         yield indices[start : start + size]
+
+
+#: The message of a run a stop request came before.
+NOT_STARTED = "interrupted before it started"
 
 
 def _unfinished(config: cfg.RunConfig, status: str, message: str) -> Result:
@@ -658,6 +663,10 @@ def simulate_batch(
     with stop.signals() as outermost:
         for indices in groups.values():
             first = configs[indices[0]]
+            if stop.requested() is not None:  # no compile starts once a stop is asked for
+                for i in indices:
+                    results[i] = _unfinished(configs[i], "interrupted", NOT_STARTED)
+                continue
             m = members(first)
             kernel = codegen.loaded_cover(kernels[m.fixed()])
             try:

@@ -6,14 +6,19 @@ The batch kernel is compiled with ``nogil=True`` and polls ``FLAG[0]`` every
 to, stays free to run the handler installed by :func:`signals`: the handler sets the flag and
 every running run stops within about a second as ``interrupted``.
 
-A second signal while a stop is already pending restores Python's default behaviour and raises
-``KeyboardInterrupt`` at once (the escape hatch while, say, the kernel compiles for 40 s).
+A kernel compile cannot be stopped part-way without losing it, so a stop requested while one
+runs (:func:`compiling`) waits for it: the first signal then says so at once, in one line. A
+second signal while a stop is already pending restores Python's default behaviour and raises
+``KeyboardInterrupt`` at once (the escape hatch while, say, the kernel compiles for 40 s); the
+sweep runner (:func:`aofstsm.sweep.runner.run_sweep`) turns it into the same stopped sweep.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
+import time
 from contextlib import contextmanager
 
 import numpy as np
@@ -24,7 +29,16 @@ FLAG = np.zeros(1, dtype=np.int64)
 #: Exit status of a process stopped by a signal, as a shell reports it (128 + signal number).
 EXIT_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
+#: The one line the first signal prints while a kernel compiles (on its own line: a redrawn
+#: progress bar may hold the cursor).
+COMPILING_NOTICE = (
+    "\naofstsm: {name} while the kernel compiles ({seconds:.0f} s so far): stopping once the "
+    "compile ends; press Ctrl-C again to stop now\n"
+)
+
 _state = {"depth": 0, "signum": None}
+#: Start times (time.monotonic) of the compiles running now, in any thread.
+_compiles: list[float] = []
 
 
 class Interrupted(KeyboardInterrupt):
@@ -47,12 +61,33 @@ def request(signum: int = signal.SIGINT) -> None:
     FLAG[0] = 1
 
 
+@contextmanager
+def compiling():
+    """Mark a kernel compile (or the wait for a child compiling it) for the signal handler: a
+    first signal inside says at once that the stop waits for the compile to end."""
+    started = time.monotonic()
+    _compiles.append(started)
+    try:
+        yield
+    finally:
+        _compiles.remove(started)
+
+
 def _handler(signum, frame):
     if FLAG[0] != 0:  # the second signal: stop now, whatever is running
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         raise KeyboardInterrupt
     request(signum)
+    if _compiles:
+        seconds = time.monotonic() - min(_compiles)
+        text = COMPILING_NOTICE.format(name=signal.Signals(signum).name, seconds=seconds)
+        # Straight to the descriptor: the handler may run inside a write to sys.stderr, and a
+        # buffered stream refuses a reentrant call.
+        try:
+            os.write(2, text.encode())
+        except OSError:
+            pass  # no stderr: the stop goes on all the same
 
 
 @contextmanager

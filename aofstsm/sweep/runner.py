@@ -11,6 +11,7 @@ reports progress. Refused jobs get a summary row of status ``invalid`` and do no
 from __future__ import annotations
 
 import math
+import signal
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -320,15 +321,21 @@ def run_sweep(
         try:
             with stop.signals():
                 configs = ([by_run[rid][0][0].config for rid in chunk] for chunk in chunks)
-                for i, results in executor.run(configs):
-                    report.kernel_calls += 1
-                    now = time.time()
-                    n_jobs = sum(len(by_run[rid]) for rid in chunks[i])
-                    for rid, result in zip(chunks[i], results, strict=True):
-                        write(rid, result, now)
-                    bar.update(n_jobs)
-                    if stop.requested() is not None:
-                        break
+                try:
+                    for i, results in executor.run(configs):
+                        report.kernel_calls += 1
+                        now = time.time()
+                        n_jobs = sum(len(by_run[rid]) for rid in chunks[i])
+                        for rid, result in zip(chunks[i], results, strict=True):
+                            write(rid, result, now)
+                        bar.update(n_jobs)
+                        if stop.requested() is not None:
+                            break
+                except KeyboardInterrupt as err:
+                    # A second signal stops at once (inside a compile, say): the sweep ends as
+                    # a stopped one all the same, its unfinished runs written below.
+                    signum = getattr(err, "signum", None) or stop.requested() or signal.SIGINT
+                    stop.request(signum)
                 report.signum = stop.requested()
             if report.signum is not None:  # runs that never started: rows all the same
                 from aofstsm.engine.run import _unfinished

@@ -1,0 +1,150 @@
+"""Ctrl-C while the kernel compiles: real processes in a fresh kernel cache, real SIGINTs.
+
+The signal goes to the whole process group, as a terminal's Ctrl-C does (precompile children
+included). Whatever moment it comes, the command ends in the one line an interrupt during runs
+gives (what was kept, the exact resume command), exit status 130, no traceback, and every
+Parquet part in the directory is whole.
+"""
+
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow.parquet as pq
+import pytest
+
+from aofstsm.engine import stop
+from aofstsm.results.read import load
+
+GRID = ["controller.beta=0.3,0.5", "T=0.2", "output=summary"]
+
+
+def start(tmp_path, *args):
+    env = {**os.environ, "MPLBACKEND": "Agg", "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    return subprocess.Popen(
+        [sys.executable, "-m", "aofstsm", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        start_new_session=True,  # its own process group, signalled as a terminal would
+    )
+
+
+def read_until(proc, text: bytes, timeout=300) -> bytes:
+    seen = b""
+    os.set_blocking(proc.stdout.fileno(), False)
+    deadline = time.monotonic() + timeout
+    while text not in seen:
+        assert proc.poll() is None, seen.decode(errors="replace")
+        assert time.monotonic() < deadline, seen.decode(errors="replace")
+        seen += proc.stdout.read() or b""
+        time.sleep(0.05)
+    os.set_blocking(proc.stdout.fileno(), True)
+    return seen
+
+
+def ctrl_c(proc, times: int, out_before: bytes):
+    """Ctrl-C ``times`` times, 1.5 s apart, once the compile notice is out; (rc, out, err,
+    seconds from the last Ctrl-C to the exit)."""
+    try:
+        for _ in range(times):
+            time.sleep(1.5)  # well inside the 5-60 s cold compile
+            os.killpg(proc.pid, signal.SIGINT)
+        last = time.monotonic()
+        out, err = proc.communicate(timeout=300)
+        seconds = time.monotonic() - last
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    return proc.returncode, (out_before + out).decode(), err.decode(), seconds
+
+
+def whole_parts(root):
+    parts = sorted((root / "summary").glob("*.parquet"))
+    for part in parts:
+        pq.read_table(part)  # a half-written file does not read
+    assert not [p for p in (root / "summary").iterdir() if p.suffix != ".parquet"]
+    return parts
+
+
+@pytest.mark.parametrize("times", [1, 2])
+def test_ctrl_c_during_a_sweeps_compile_ends_in_the_resume_line(tmp_path, times):
+    root = tmp_path / "sweep"
+    proc = start(tmp_path, "-m", *GRID, f"hydra.sweep.dir={root}")
+    seen = read_until(proc, b"compiling the simulation kernel")
+    rc, out, err, seconds = ctrl_c(proc, times, seen)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    # The first Ctrl-C says at once that the stop waits for the compile.
+    (notice,) = [x for x in err.splitlines() if "while the kernel compiles" in x]
+    assert notice.startswith("aofstsm: SIGINT while the kernel compiles (")
+    assert notice.endswith("stopping once the compile ends; press Ctrl-C again to stop now")
+    (line,) = [x for x in err.splitlines() if "stopped by SIGINT" in x]
+    assert line.startswith("aofstsm: stopped by SIGINT: kept 0 finished runs")
+    assert "and 2 interrupted in " in line
+    if times == 2:  # the second stops now: the compile is not waited for
+        assert seconds < 5.0, (seconds, err)
+    whole_parts(root)
+    df = load(root)
+    assert sorted(df["status"]) == ["interrupted", "interrupted"]
+    resume = shlex.split(line.split("resume with: ", 1)[1])
+    assert resume[0] == "aofstsm" and resume[-1] == "resume=true"
+    assert f"hydra.sweep.dir={root}" in resume
+
+
+def test_ctrl_c_during_a_single_runs_compile_keeps_an_interrupted_row(tmp_path):
+    root = tmp_path / "run"
+    proc = start(tmp_path, *GRID[1:], f"hydra.run.dir={root}")
+    seen = read_until(proc, b"compiling the simulation kernel")
+    rc, out, err, _ = ctrl_c(proc, 1, seen)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    (line,) = err.strip().splitlines()
+    assert line == (
+        f"aofstsm: stopped by SIGINT; the run is recorded as interrupted in {root}; resume "
+        f"with: aofstsm T=0.2 output=summary hydra.run.dir={root} resume=true"
+    )
+    (part,) = whole_parts(root)
+    df = load(root)
+    assert list(df["status"]) == ["interrupted"]
+    assert df.loc[0, "message"] == "interrupted before it started"
+
+
+def test_a_stop_asked_before_a_group_compiles_compiles_nothing(monkeypatch):
+    monkeypatch.setenv("AOFSTSM_PRECOMPILE", "0")
+    # simulate_batch over two structures with a stop already pending: no kernel is compiled
+    # (the compile of a later group would cost the user its 10-60 s for nothing).
+    import aofstsm
+    from aofstsm.engine import run
+
+    calls = []
+    monkeypatch.setattr(run, "_compiled_kernel", lambda *a: calls.append(a))
+    first = aofstsm.RunConfig(T=0.1)
+    configs = [first, first.replace(**{"memory.kind": "full"})]
+    with stop.signals():
+        stop.request(signal.SIGINT)
+        results = run.simulate_batch(configs)
+    assert calls == []
+    assert [r.status for r in results] == ["interrupted", "interrupted"]
+
+
+def test_the_first_signal_in_a_compile_says_so_and_the_second_raises(capfd):
+    with stop.signals():
+        with stop.compiling():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.1)  # the handler runs here
+            assert stop.requested() == signal.SIGINT
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)
+    err = capfd.readouterr().err
+    assert "aofstsm: SIGINT while the kernel compiles (0 s so far): stopping once" in err
+    # Outside a compile the first signal is silent (runs stop within about a second).
+    with stop.signals():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.1)
+        assert stop.requested() == signal.SIGINT
+    assert capfd.readouterr().err == ""
