@@ -185,10 +185,11 @@ def test_a_planted_symlink_part_is_not_read(tmp_path):
     assert cli(*SMALL, f"hydra.sweep.dir={other}").returncode == 0
     (root / "summary").mkdir(parents=True)
     (root / "summary" / "part-000000-planted.parquet").symlink_to(dataset.part_files(other)[0])
-    with pytest.warns(UserWarning, match="symbolic link"):
-        assert len(load(root)) == 0
-    with pytest.warns(UserWarning, match="symbolic link"):
+    with pytest.warns(UserWarning, match="symbolic link"):  # a reader without the lock
         assert dataset.written_run_ids(root) == set()
+    with pytest.warns(UserWarning, match="symbolic link"):  # takes it, and moves the link out
+        assert len(load(root)) == 0
+    assert (root / "_damaged" / "summary" / "part-000000-planted.parquet").is_symlink()
 
 
 def test_damaged_launch_lines_are_skipped_with_a_warning_naming_them(tmp_path):
@@ -231,8 +232,7 @@ def test_an_unreadable_summary_part_is_named_and_its_jobs_run_again(tmp_path):
     with pytest.warns(UserWarning, match=f"cannot read {part}"):
         report = run_sweep(again, tmp_path, progress="off")
     assert report.ok == 2 and report.skipped == 0
-    with pytest.warns(UserWarning, match=f"cannot read {part}"):
-        df = load(tmp_path)
+    df = load(tmp_path)  # the launch moved the part out (tests/test_store_damage.py)
     assert sorted(df["controller.beta"]) == [0.3, 0.5] and df["job"].is_unique
 
 

@@ -41,7 +41,13 @@ def _roots(path) -> list[Path]:
         path = path.parent
     if (path / dataset.SUMMARY).is_dir():
         return [path]
-    return sorted(p.parent for p in path.rglob(dataset.SUMMARY) if p.is_dir())
+    # Not below a folder that readers skip (names starting with '_' or '.': the quarantine of
+    # damaged parts, dataset.DAMAGED, holds a summary/ folder of its own).
+    return sorted(
+        p.parent
+        for p in path.rglob(dataset.SUMMARY)
+        if p.is_dir() and not any(n[:1] in "_." for n in p.relative_to(path).parts)
+    )
 
 
 def _read_parts(paths, columns=None, filter=None) -> pa.Table:
@@ -52,27 +58,34 @@ def _read_parts(paths, columns=None, filter=None) -> pa.Table:
     return table
 
 
-def _readable(parts: list[Path]) -> list[Path]:
-    """The parts whose footer reads; a damaged one (or a symbolic link) is named in one warning
-    and left out, so one bad file never hides every other row."""
-    import warnings
-
-    good = []
+def _readable(root: Path, parts: list[Path]) -> list[Path]:
+    """The parts whose footer reads. A damaged one (or a symbolic link) is named in one warning
+    and left out, so one bad file never hides every other row; when the directory's writer
+    lock is free it is moved out of the dataset too (:func:`aofstsm.results.store.damaged`),
+    so that raw readers (pandas, DuckDB, polars) read the directory again. A directory being
+    written, or one this user cannot write, keeps it in place."""
+    good, bad = [], []
     for part in parts:
         try:
-            if part.is_symlink():
-                raise OSError("a symbolic link, which aofstsm never follows")
-            pq.read_metadata(part)
+            dataset.check_part(part)
             good.append(part)
         except (OSError, pa.ArrowException) as err:
-            warnings.warn(f"cannot read {part}: {err}; its rows are left out", stacklevel=3)
+            bad.append((part, err))
+    if bad:
+        try:
+            with dataset.writer_lock(root, timeout=0):
+                for part, err in bad:
+                    dataset.damaged(root, part, err, stacklevel=4, left="left out")
+        except (dataset.DirectoryLocked, dataset.DatasetWriteError):
+            for part, err in bad:
+                dataset.damaged(root, part, err, stacklevel=4, left="left out")
     return good
 
 
 def _summary(roots) -> pd.DataFrame:
     frames = []
     for root in roots:
-        parts = _readable(dataset.part_files(root, dataset.SUMMARY))
+        parts = _readable(root, dataset.part_files(root, dataset.SUMMARY))
         if not parts:
             continue
         df = _read_parts(parts).to_pandas()
@@ -201,7 +214,7 @@ def load(path, kind: str = "summary", *, run=None, job=None, columns=None) -> pd
     frames = []
     for (root, part), rows in chosen.groupby(["_root", "_part"], sort=True):
         ts_path = Path(root, dataset.TIMESERIES, Path(part).name)
-        if not ts_path.exists():
+        if not ts_path.exists() or not _readable(Path(root), [ts_path]):
             continue
         ids = sorted(set(rows["run_id"]))
         table = pq.read_table(ts_path, columns=columns, filters=[("run_id", "in", ids)])

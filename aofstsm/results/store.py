@@ -6,6 +6,7 @@ Layout, at the run directory (single run) or the sweep directory (``--multirun``
     timeseries/part-<first job>-<token>.parquet   long format, same token as its summary part
     launches.jsonl                                one line per launch into the directory
     grid.json                                     the grid's fixed config (its identity)
+    _damaged/summary/, _damaged/timeseries/       parts that could not be read (quarantine)
     .aofstsm.lock                                 the writers' lock
 
 *Summary*: one schema for every part (:func:`summary_schema`), whatever its rows, launcher or
@@ -540,14 +541,86 @@ FINISHED = ("ok", "diverged")
 _INDEX_COLUMNS = ["run_id", "job", "status", "finished_at", "overrides"]
 
 
+#: Where damaged parts go (``ROOT/_damaged/summary/``, ``ROOT/_damaged/timeseries/``): out of
+#: the read path of every reader, since pyarrow's dataset discovery skips names starting with
+#: ``_`` and a glob of ``summary/*.parquet`` does not reach it.
+DAMAGED = "_damaged"
+
+
+def holds_exclusive(root) -> bool:
+    """Whether this process holds ``root``'s writer lock exclusively (:func:`writer_lock`)."""
+    held = _locks.get(str(Path(root).resolve()))
+    return held is not None and held[2] == fcntl.LOCK_EX
+
+
+def quarantine(root, path: Path) -> Path:
+    """Move the damaged part ``path`` (of ``summary/`` or ``timeseries/``) to
+    ``ROOT/_damaged/<kind>/`` (:data:`DAMAGED`), out of every reader's way, and a summary
+    part's time-series partner with it (their pairing kept); returns where ``path`` went.
+
+    Call under the exclusive writer lock. A symbolic link is moved as the link itself, never
+    followed. Raises OSError when it cannot be moved (a read-only directory).
+    """
+    root = Path(root)
+    kind = path.parent.name
+    moves = [path]
+    if kind == SUMMARY:
+        partner = root / TIMESERIES / path.name
+        if partner.exists() or partner.is_symlink():
+            moves.append(partner)
+    out = None
+    for source in moves:
+        folder = root / DAMAGED / source.parent.name
+        folder.mkdir(parents=True, exist_ok=True)
+        target = folder / source.name
+        if target.exists() or target.is_symlink():  # damaged twice under one name: keep both
+            target = folder / f"{source.stem}.{uuid.uuid4().hex[:8]}{source.suffix}"
+        os.rename(source, target)
+        _fsync_dir(source.parent)
+        out = out or target
+    return out
+
+
+def _reason(err: BaseException) -> str:
+    return " ".join(str(getattr(err, "strerror", None) or err).split())
+
+
+def damaged(
+    root, path: Path, err: BaseException, *, stacklevel: int = 2, left="treated as missing"
+):
+    """Say in one warning that the part ``path`` cannot be read (``err``) and, when this
+    process holds ``root``'s lock exclusively, quarantine it (:func:`quarantine`) so that
+    raw readers (pandas, pyarrow.dataset, DuckDB, polars) read the directory again."""
+    import warnings
+
+    where = ""
+    if holds_exclusive(root):
+        try:
+            where = f"; moved to {quarantine(root, path)}"
+        except OSError as move:
+            where = f"; left in place ({_reason(move)})"
+    warnings.warn(
+        f"cannot read {path}: {_reason(err)}{where}; its rows are {left}",
+        stacklevel=stacklevel + 1,
+    )
+
+
+def check_part(path: Path) -> None:
+    """Raise OSError or ArrowException when ``path`` is not a readable Parquet part (a symbolic
+    link counts as unreadable: aofstsm never follows one)."""
+    if path.is_symlink():
+        raise OSError(errno.ELOOP, "a symbolic link, which aofstsm never follows")
+    pq.read_metadata(path)
+
+
 def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Table]:
     """``{part name: table of columns}`` of every readable summary part under ``root``.
 
     A part that cannot be read (garbage, truncated, a symbolic link) is named in one warning
     and treated as missing: its jobs count as never written, so ``resume`` runs them again.
+    Under the exclusive writer lock (a launch's indexing, a compaction) it is moved out of the
+    dataset as well (:func:`damaged`).
     """
-    import warnings
-
     out = {}
     for path in part_files(root, SUMMARY):
         try:
@@ -564,10 +637,7 @@ def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Ta
                 table = table.append_column("code", code)
             out[path.name] = table
         except (OSError, pa.ArrowException) as err:
-            reason = " ".join(str(getattr(err, "strerror", None) or err).split())
-            warnings.warn(
-                f"cannot read {path}: {reason}; its rows are treated as missing", stacklevel=2
-            )
+            damaged(root, path, err)
     return out
 
 
@@ -667,7 +737,8 @@ def _writer_alive(tmp: Path) -> bool:
 
 
 def clean(root) -> list[Path]:
-    """Remove temporaries of dead writers and time-series parts without a summary part.
+    """Remove temporaries of dead writers and time-series parts without a summary part, and
+    quarantine time-series parts that cannot be read (:func:`damaged`).
 
     Runs under the directory's writer lock (:func:`writer_lock`), so no live writer of this
     package is between a write and its rename; a temporary whose writer process still runs is
@@ -686,6 +757,11 @@ def clean(root) -> list[Path]:
             if path.name not in summaries:
                 path.unlink()
                 removed.append(path)
+                continue
+            try:
+                check_part(path)
+            except (OSError, pa.ArrowException) as err:  # its runs' series count as gone
+                damaged(root, path, err)
     return removed
 
 
