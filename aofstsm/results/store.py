@@ -613,8 +613,9 @@ def check_part(path: Path) -> None:
     pq.read_metadata(path)
 
 
-def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Table]:
-    """``{part name: table of columns}`` of every readable summary part under ``root``.
+def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS, progress=None) -> dict[str, pa.Table]:
+    """``{part name: table of columns}`` of every readable summary part under ``root``;
+    ``progress(parts read, rows read)`` is called after each part (a resume's running count).
 
     A part that cannot be read (garbage, truncated, a symbolic link) is named in one warning
     and treated as missing: its jobs count as never written, so ``resume`` runs them again.
@@ -622,7 +623,8 @@ def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Ta
     dataset as well (:func:`damaged`).
     """
     out = {}
-    for path in part_files(root, SUMMARY):
+    rows = 0
+    for done, path in enumerate(part_files(root, SUMMARY), 1):
         try:
             if path.is_symlink():
                 raise OSError(errno.ELOOP, "a symbolic link, which aofstsm never follows")
@@ -636,8 +638,11 @@ def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Ta
                     code = pa.nulls(table.num_rows, pa.string())
                 table = table.append_column("code", code)
             out[path.name] = table
+            rows += table.num_rows
         except (OSError, pa.ArrowException) as err:
             damaged(root, path, err)
+        if progress is not None:
+            progress(done, rows)
     return out
 
 
@@ -983,7 +988,7 @@ class JobIndex:
     same gains are two rows, and only a row of the same run id *and* number is replaced.
     """
 
-    def __init__(self, root, by_number: bool = False):
+    def __init__(self, root, by_number: bool = False, progress=None):
         self.root = Path(root)
         self.by_number = by_number
         self.prior: dict[str, list[tuple[int, str, str]]] = {}  # run id -> (job, status, part)
@@ -991,7 +996,7 @@ class JobIndex:
         #: the column existed, so never the current code's).
         self._finished: dict[str, list[tuple[str, str | None]]] = {}
         top = -1
-        tables = read_index(self.root)
+        tables = read_index(self.root, progress=progress)
         for part, table in tables.items():
             for rid, job, status, code in zip(
                 table.column("run_id").to_pylist(),

@@ -16,16 +16,27 @@ def _clock(seconds: float) -> str:
 
 
 class Progress:
-    """Progress of ``total`` runs on ``stream`` (stderr).
+    """Progress of ``total`` runs (or other ``unit`` s: the summary parts a resume indexes)
+    on ``stream`` (stderr).
 
     ``mode``: ``"auto"`` redraws one line on a terminal and prints a line every
     ``interval`` seconds otherwise (logs, CI); ``"bar"`` always redraws; ``"off"`` is silent.
+    :attr:`note` (say, the rows read so far) is shown after the counts.
     """
 
-    def __init__(self, total: int, mode: str = "auto", stream=None, interval: float = 10.0):
+    def __init__(
+        self,
+        total: int,
+        mode: str = "auto",
+        stream=None,
+        interval: float = 10.0,
+        unit: str = "runs",
+    ):
         if mode not in ("auto", "bar", "off"):
             raise ValueError(f"progress = {mode!r} is not allowed: 'auto', 'bar' or 'off'")
         self.total = total
+        self.unit = unit
+        self.note = ""
         self.stream = stream or sys.stderr
         tty = getattr(self.stream, "isatty", lambda: False)()
         self.redraw = mode == "bar" or (mode == "auto" and tty)
@@ -49,8 +60,9 @@ class Progress:
         width = 24
         filled = int(width * self.done / self.total) if self.total else width
         bar = "#" * filled + "-" * (width - filled)
+        note = f"  {self.note}" if self.note else ""
         return (
-            f"[{bar}] {self.done}/{self.total} runs  {rate:.1f} runs/s  "
+            f"[{bar}] {self.done}/{self.total} {self.unit}{note}  {rate:.1f} {self.unit}/s  "
             f"elapsed {_clock(elapsed)}  ETA {_clock(eta)}"
         )
 

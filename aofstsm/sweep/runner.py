@@ -108,6 +108,10 @@ class SweepState:
     Other launches may then write into the directory at the same time. :meth:`close` (at the
     end of every launch, interrupted or not) rewrites the parts holding superseded rows, so
     the directory has one row per job for any reader.
+
+    With ``log`` (a function of one line), indexing a directory that holds rows is said in a
+    start line, a running count of parts and rows read (:class:`Progress` in mode
+    ``progress``, on stderr) and an end line.
     """
 
     def __init__(
@@ -117,6 +121,7 @@ class SweepState:
         by_number: bool = False,
         grid: dict | None = None,
         log=None,
+        progress: str = "auto",
     ):
         self.root = Path(root)
         launch = dict(launch or {})
@@ -126,10 +131,20 @@ class SweepState:
             dataset.clean(self.root)
             parts = len(dataset.part_files(self.root))
             start = time.perf_counter()
+            counter = None
             if log is not None and parts:  # a resume of a big sweep reads its rows first
                 log(f"indexing the {parts} summary parts in {self.root} ...")
-            self.index = dataset.JobIndex(self.root, by_number)
-            if log is not None and parts:
+                counter = Progress(parts, progress, unit="parts")
+
+                def count(done, rows):
+                    counter.note = f"{rows} rows"
+                    counter.update(done - counter.done)
+
+            self.index = dataset.JobIndex(
+                self.root, by_number, progress=None if counter is None else count
+            )
+            if counter is not None:
+                counter.close()
                 rows = sum(len(r) for r in self.index.prior.values())
                 log(f"indexed {rows} rows in {time.perf_counter() - start:.1f} s")
             jobs = launch.get("jobs")
