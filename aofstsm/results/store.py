@@ -995,19 +995,26 @@ class JobIndex:
         #: run id -> (part, ``code``) of each of its finished rows (code None: written before
         #: the column existed, so never the current code's).
         self._finished: dict[str, list[tuple[str, str | None]]] = {}
+        #: overrides text -> (run id, code, part) of its one finished row (None: several), for
+        #: a resume that recognises finished jobs before composing them
+        #: (:meth:`aofstsm.sweep.runner.SweepState.known_finished`).
+        self.by_overrides: dict[str, tuple | None] = {}
         top = -1
         tables = read_index(self.root, progress=progress)
         for part, table in tables.items():
-            for rid, job, status, code in zip(
+            for rid, job, status, code, text in zip(
                 table.column("run_id").to_pylist(),
                 table.column("job").to_pylist(),
                 table.column("status").to_pylist(),
                 table.column("code").to_pylist(),
+                table.column("overrides").to_pylist(),
                 strict=True,
             ):
                 self.prior.setdefault(rid, []).append((int(job), status, part))
                 if status in FINISHED:
                     self._finished.setdefault(rid, []).append((part, code))
+                    seen = self.by_overrides.get(text, False)
+                    self.by_overrides[text] = (rid, code, part) if seen is False else None
                 top = max(top, int(job))
         for rows in self.prior.values():
             rows.sort()

@@ -41,6 +41,9 @@ class Job:
     #: Key of its entry in :attr:`SweepReport.rows` (default: ``num``); a tuning trial run
     #: once per seed keeps one job number and gets one key per seed.
     key: object = None
+    #: The run id of its finished row, when a resume recognised it by its overrides without
+    #: composing it (:meth:`SweepState.known_finished`; ``config`` is then None).
+    finished: str | None = None
 
     @property
     def row_key(self):
@@ -152,6 +155,47 @@ class SweepState:
                 launch.update(self.index.reserve(jobs))
             self.launch = dataset.record_launch(self.root, launch)
         self.closed = False
+
+    def known_finished(self, batch, group, check) -> dict[int, str]:
+        """The jobs of a resumed ``batch`` (lists of override strings) that have a finished row
+        of the current code, recognised by their overrides without composing them:
+        ``{index in batch: run id}``.
+
+        Composing a job costs milliseconds, so a resume of 10^6 finished jobs would compose
+        for an hour before its first new run. A job's finished row is found by its overrides
+        text (the row's ``overrides``); it is trusted only when one job of its group (same
+        ``group(overrides)``, same stored code, same part: rows one launch wrote from one
+        base) composes to that row's run id and code: ``check(overrides)`` gives ``(run id,
+        code, wants time series)``, or None when the job must be composed (refused, say).
+        The launcher's grid identity (:func:`aofstsm.results.store.claim_grid`) has already
+        refused a launch whose fixed config differs; ``group`` returns None for a job whose
+        config is not a function of its overrides text (an interpolation), which is then
+        composed as usual.
+        """
+        by_text = self.index.by_overrides
+        if not by_text:
+            return {}
+        groups: dict[tuple, list[tuple[int, str]]] = {}
+        for i, overrides in enumerate(batch):
+            shown = [o for o in overrides if not o.startswith("resume=")]
+            hit = by_text.get(" ".join(shown))
+            if hit is None:
+                continue
+            key = group(overrides)
+            if key is None:
+                continue
+            rid, code, part = hit
+            groups.setdefault((key, code, part), []).append((i, rid))
+        known: dict[int, str] = {}
+        for (_, code, part), members in groups.items():
+            i, rid = members[0]
+            checked = check(batch[i])
+            if checked is None or checked[:2] != (rid, code):
+                continue  # composed as usual: the resume decides job by job
+            if checked[2] and part not in self.index._series:
+                continue  # its time series are gone: run again
+            known.update(members)
+        return known
 
     def close(self) -> None:
         """Compact: rows this launch replaced, and any superseded row another launch left."""
@@ -269,6 +313,15 @@ def run_sweep(
         # Refused jobs are written first; valid ones are grouped and deduplicated by run id.
         by_run: dict[str, list[tuple[Job, int]]] = {}
         for job in jobs:
+            if job.finished is not None:  # recognised by its overrides (known_finished)
+                index.number(job.finished, job.num)
+                report.skipped += 1
+                report.rows[job.row_key] = {
+                    "run_id": job.finished,
+                    "status": "skipped",
+                    "message": "resume",
+                }
+                continue
             if job.config is None:
                 rid = dataset.invalid_run_id(job.overrides)
                 num = index.number(rid, job.num)

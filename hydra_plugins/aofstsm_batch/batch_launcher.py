@@ -495,8 +495,12 @@ class BatchLauncher(Launcher):
         self._total = None
         self._executor = None
         self._bar = None
+        #: Composed bases (:class:`_Composer`), one per set of structural overrides, kept
+        #: across the batches of one sweep: composing one costs about a second.
+        self._bases: dict = {}
 
     def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
+        self._bases = {}
         self.config = config
         self.hydra_context = hydra_context
         self.task_function = task_function
@@ -666,6 +670,53 @@ class BatchLauncher(Launcher):
         )
         sys.exit(EXIT_STATUS.get(signum, 128 + int(signum)))
 
+    def _known_finished(self, composer, job_overrides) -> dict[int, str]:
+        """The finished jobs of a resumed batch, recognised without composing each
+        (:meth:`aofstsm.sweep.runner.SweepState.known_finished`); none under a tuning sweeper
+        (a trial is its number, not its overrides)."""
+        from aofstsm.app.compose import split_app_config
+        from aofstsm.engine.run import code_of
+        from aofstsm.results import store as dataset
+        from aofstsm.tuning.objective import optimizing
+
+        first = list(job_overrides[0]) if job_overrides else []
+        resume = [composer._parse(o)[0] for o in first if o.startswith("resume=")]
+        if not resume or resume[-1].value() is not True or optimizing(self.config.hydra.sweeper):
+            return {}
+
+        structural_key: dict[str, bool] = {}  # whether a plain key=value line is structural
+
+        def group(overrides):
+            # Parsing every distinct override (seed=123456) costs a millisecond: a plain
+            # key=value line is judged by its key, parsed once; anything else is parsed.
+            structural = []
+            for line in overrides:
+                key, eq, value = line.partition("=")
+                plain = eq and "${" not in value and key[:1] not in "+~" and "@" not in key
+                if plain and key in structural_key:
+                    is_structural = structural_key[key]
+                else:
+                    _, is_structural, _, interpolated = composer._parse(line)
+                    if interpolated:  # composed job by job
+                        return None
+                    if plain:
+                        structural_key[key] = is_structural
+                if is_structural:
+                    structural.append(line)
+            structural = tuple(structural)
+            _, _, slow, plain_base = composer._base(structural)
+            return None if slow or plain_base is None else structural
+
+        def check(overrides):
+            try:
+                _, data, _ = composer.compose(list(overrides), 0)
+                config, _ = split_app_config(data)
+            except Exception:  # refused: the launch composes it and says why
+                return None
+            return dataset.run_id(config), code_of(config), bool(config.output.timeseries)
+
+        return self._state.known_finished(job_overrides, group, check)
+
     def launch(self, job_overrides, initial_job_idx: int):
         try:
             return self._launch(job_overrides, initial_job_idx)
@@ -702,11 +753,18 @@ class BatchLauncher(Launcher):
 
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = _Composer(self.hydra_context, self.config)
+        composer.bases = self._bases
+        known = self._known_finished(composer, job_overrides)
         jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
         for idx, overrides in enumerate(job_overrides):
             num = initial_job_idx + idx
             overrides = list(overrides)
             shown = [o for o in overrides if not o.startswith("resume=")]
+            if idx in known:  # a finished job of a resume: not composed (SweepState)
+                jobs.append(Job(num, shown, resume=True, finished=known[idx]))
+                for column in (objectives, task_cfgs, hydra_cfgs, job_dirs):
+                    column.append(None)
+                continue
             task_cfg = hydra_cfg = objective = None
             try:
                 task_cfg, data, hydra_cfg = composer.compose(overrides, num)
@@ -765,10 +823,10 @@ class BatchLauncher(Launcher):
                 }
             ),
         }
-        if self.executor == "local" and any(job.error is None for job in jobs):
+        if self.executor == "local" and any(job.config is not None for job in jobs):
             from aofstsm.app.startup import announce_compile
 
-            first = next(job.config for job in jobs if job.error is None)
+            first = next(job.config for job in jobs if job.config is not None)
             announce_compile(lambda line: print(f"aofstsm: {line}", flush=True), first)
         # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
         # is one kernel call unless chunk_size says otherwise; every job returns a score.
@@ -798,6 +856,7 @@ class BatchLauncher(Launcher):
             self.stopped(sweep_dir, report.signum)
 
         returns = []
+        task_name = str(self.config.hydra.job.name)  # (read once: a DictConfig read is slow)
         for overrides, job, task_cfg, hydra_cfg, job_dir, objective in zip(
             job_overrides, jobs, task_cfgs, hydra_cfgs, job_dirs, objectives, strict=True
         ):
@@ -806,7 +865,7 @@ class BatchLauncher(Launcher):
                 cfg=task_cfg,
                 hydra_cfg=hydra_cfg,
                 working_dir=job_dir or str(sweep_dir),
-                task_name=str(self.config.hydra.job.name),
+                task_name=task_name,
             )
             row = report.rows.get(job.num) or {}
             if tuning or (job.error is None and objective is not None and objective.active):
