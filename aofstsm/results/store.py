@@ -1001,21 +1001,28 @@ class JobIndex:
         self.by_overrides: dict[str, tuple | None] = {}
         top = -1
         tables = read_index(self.root, progress=progress)
+        prior, finished, by_text = self.prior, self._finished, self.by_overrides
+        # One pass per part over plain lists (a resumed directory holds 10^6 rows).
         for part, table in tables.items():
+            jobs = table.column("job").cast(pa.int64())
+            if table.num_rows:
+                top = max(top, pa.compute.max(jobs).as_py())
             for rid, job, status, code, text in zip(
                 table.column("run_id").to_pylist(),
-                table.column("job").to_pylist(),
+                jobs.to_pylist(),
                 table.column("status").to_pylist(),
                 table.column("code").to_pylist(),
                 table.column("overrides").to_pylist(),
                 strict=True,
             ):
-                self.prior.setdefault(rid, []).append((int(job), status, part))
+                rows = prior.get(rid)
+                if rows is None:
+                    prior[rid] = [(job, status, part)]
+                else:
+                    rows.append((job, status, part))
                 if status in FINISHED:
-                    self._finished.setdefault(rid, []).append((part, code))
-                    seen = self.by_overrides.get(text, False)
-                    self.by_overrides[text] = (rid, code, part) if seen is False else None
-                top = max(top, int(job))
+                    finished.setdefault(rid, []).append((part, code))
+                    by_text[text] = (rid, code, part) if text not in by_text else None
         for rows in self.prior.values():
             rows.sort()
         reserved = [
