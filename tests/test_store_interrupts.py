@@ -47,19 +47,16 @@ def read_until(proc, text: bytes, timeout=300) -> bytes:
 
 
 def ctrl_c(proc, times: int, out_before: bytes):
-    """Ctrl-C ``times`` times, 1.5 s apart, once the compile notice is out; (rc, out, err,
-    seconds from the last Ctrl-C to the exit)."""
+    """Ctrl-C ``times`` times, 1.5 s apart, once the compile notice is out; (rc, out, err)."""
     try:
         for _ in range(times):
             time.sleep(1.5)  # well inside the 5-60 s cold compile
             os.killpg(proc.pid, signal.SIGINT)
-        last = time.monotonic()
         out, err = proc.communicate(timeout=300)
-        seconds = time.monotonic() - last
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    return proc.returncode, (out_before + out).decode(), err.decode(), seconds
+    return proc.returncode, (out_before + out).decode(), err.decode()
 
 
 def whole_parts(root):
@@ -75,7 +72,7 @@ def test_ctrl_c_during_a_sweeps_compile_ends_in_the_resume_line(tmp_path, times)
     root = tmp_path / "sweep"
     proc = start(tmp_path, "-m", *GRID, f"hydra.sweep.dir={root}")
     seen = read_until(proc, b"compiling the simulation kernel")
-    rc, out, err, seconds = ctrl_c(proc, times, seen)
+    rc, out, err = ctrl_c(proc, times, seen)
     assert rc == 130, err
     assert "Traceback" not in err
     # The first Ctrl-C says at once that the stop waits for the compile.
@@ -85,8 +82,10 @@ def test_ctrl_c_during_a_sweeps_compile_ends_in_the_resume_line(tmp_path, times)
     (line,) = [x for x in err.splitlines() if "stopped by SIGINT" in x]
     assert line.startswith("aofstsm: stopped by SIGINT: kept 0 finished runs")
     assert "and 2 interrupted in " in line
-    if times == 2:  # the second stops now: the compile is not waited for
-        assert seconds < 5.0, (seconds, err)
+    # The first waits for the compile, whose kernel call then stops at once; the second stops
+    # inside the compile: no kernel call at all.
+    calls = 1 if times == 1 else 0
+    assert "2 interrupted, 0 invalid in " in out and f"{calls} kernel calls)" in out, out
     whole_parts(root)
     df = load(root)
     assert sorted(df["status"]) == ["interrupted", "interrupted"]
@@ -99,7 +98,7 @@ def test_ctrl_c_during_a_single_runs_compile_keeps_an_interrupted_row(tmp_path):
     root = tmp_path / "run"
     proc = start(tmp_path, *GRID[1:], f"hydra.run.dir={root}")
     seen = read_until(proc, b"compiling the simulation kernel")
-    rc, out, err, _ = ctrl_c(proc, 1, seen)
+    rc, out, err = ctrl_c(proc, 1, seen)
     assert rc == 130, err
     assert "Traceback" not in err
     (line,) = err.strip().splitlines()
