@@ -11,6 +11,7 @@ reports progress. Refused jobs get a summary row of status ``invalid`` and do no
 from __future__ import annotations
 
 import math
+import signal
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -40,6 +41,9 @@ class Job:
     #: Key of its entry in :attr:`SweepReport.rows` (default: ``num``); a tuning trial run
     #: once per seed keeps one job number and gets one key per seed.
     key: object = None
+    #: The run id of its finished row, when a resume recognised it by its overrides without
+    #: composing it (:meth:`SweepState.known_finished`; ``config`` is then None).
+    finished: str | None = None
 
     @property
     def row_key(self):
@@ -107,6 +111,10 @@ class SweepState:
     Other launches may then write into the directory at the same time. :meth:`close` (at the
     end of every launch, interrupted or not) rewrites the parts holding superseded rows, so
     the directory has one row per job for any reader.
+
+    With ``log`` (a function of one line), indexing a directory that holds rows is said in a
+    start line, a running count of parts and rows read (:class:`Progress` in mode
+    ``progress``, on stderr) and an end line.
     """
 
     def __init__(
@@ -116,6 +124,7 @@ class SweepState:
         by_number: bool = False,
         grid: dict | None = None,
         log=None,
+        progress: str = "auto",
     ):
         self.root = Path(root)
         launch = dict(launch or {})
@@ -125,10 +134,20 @@ class SweepState:
             dataset.clean(self.root)
             parts = len(dataset.part_files(self.root))
             start = time.perf_counter()
+            counter = None
             if log is not None and parts:  # a resume of a big sweep reads its rows first
                 log(f"indexing the {parts} summary parts in {self.root} ...")
-            self.index = dataset.JobIndex(self.root, by_number)
-            if log is not None and parts:
+                counter = Progress(parts, progress, unit="parts")
+
+                def count(done, rows):
+                    counter.note = f"{rows} rows"
+                    counter.update(done - counter.done)
+
+            self.index = dataset.JobIndex(
+                self.root, by_number, progress=None if counter is None else count
+            )
+            if counter is not None:
+                counter.close()
                 rows = sum(len(r) for r in self.index.prior.values())
                 log(f"indexed {rows} rows in {time.perf_counter() - start:.1f} s")
             jobs = launch.get("jobs")
@@ -136,6 +155,47 @@ class SweepState:
                 launch.update(self.index.reserve(jobs))
             self.launch = dataset.record_launch(self.root, launch)
         self.closed = False
+
+    def known_finished(self, batch, group, check) -> dict[int, str]:
+        """The jobs of a resumed ``batch`` (lists of override strings) that have a finished row
+        of the current code, recognised by their overrides without composing them:
+        ``{index in batch: run id}``.
+
+        Composing a job costs milliseconds, so a resume of 10^6 finished jobs would compose
+        for an hour before its first new run. A job's finished row is found by its overrides
+        text (the row's ``overrides``); it is trusted only when one job of its group (same
+        ``group(overrides)``, same stored code, same part: rows one launch wrote from one
+        base) composes to that row's run id and code: ``check(overrides)`` gives ``(run id,
+        code, wants time series)``, or None when the job must be composed (refused, say).
+        The launcher's grid identity (:func:`aofstsm.results.store.claim_grid`) has already
+        refused a launch whose fixed config differs; ``group`` returns None for a job whose
+        config is not a function of its overrides text (an interpolation), which is then
+        composed as usual.
+        """
+        by_text = self.index.by_overrides
+        if not by_text:
+            return {}
+        groups: dict[tuple, list[tuple[int, str]]] = {}
+        for i, overrides in enumerate(batch):
+            shown = [o for o in overrides if not o.startswith("resume=")]
+            hit = by_text.get(" ".join(shown))
+            if hit is None:
+                continue
+            key = group(overrides)
+            if key is None:
+                continue
+            rid, code, part = hit
+            groups.setdefault((key, code, part), []).append((i, rid))
+        known: dict[int, str] = {}
+        for (_, code, part), members in groups.items():
+            i, rid = members[0]
+            checked = check(batch[i])
+            if checked is None or checked[:2] != (rid, code):
+                continue  # composed as usual: the resume decides job by job
+            if checked[2] and part not in self.index._series:
+                continue  # its time series are gone: run again
+            known.update(members)
+        return known
 
     def close(self) -> None:
         """Compact: rows this launch replaced, and any superseded row another launch left."""
@@ -253,6 +313,15 @@ def run_sweep(
         # Refused jobs are written first; valid ones are grouped and deduplicated by run id.
         by_run: dict[str, list[tuple[Job, int]]] = {}
         for job in jobs:
+            if job.finished is not None:  # recognised by its overrides (known_finished)
+                index.number(job.finished, job.num)
+                report.skipped += 1
+                report.rows[job.row_key] = {
+                    "run_id": job.finished,
+                    "status": "skipped",
+                    "message": "resume",
+                }
+                continue
             if job.config is None:
                 rid = dataset.invalid_run_id(job.overrides)
                 num = index.number(rid, job.num)
@@ -320,15 +389,21 @@ def run_sweep(
         try:
             with stop.signals():
                 configs = ([by_run[rid][0][0].config for rid in chunk] for chunk in chunks)
-                for i, results in executor.run(configs):
-                    report.kernel_calls += 1
-                    now = time.time()
-                    n_jobs = sum(len(by_run[rid]) for rid in chunks[i])
-                    for rid, result in zip(chunks[i], results, strict=True):
-                        write(rid, result, now)
-                    bar.update(n_jobs)
-                    if stop.requested() is not None:
-                        break
+                try:
+                    for i, results in executor.run(configs):
+                        report.kernel_calls += 1
+                        now = time.time()
+                        n_jobs = sum(len(by_run[rid]) for rid in chunks[i])
+                        for rid, result in zip(chunks[i], results, strict=True):
+                            write(rid, result, now)
+                        bar.update(n_jobs)
+                        if stop.requested() is not None:
+                            break
+                except KeyboardInterrupt as err:
+                    # A second signal stops at once (inside a compile, say): the sweep ends as
+                    # a stopped one all the same, its unfinished runs written below.
+                    signum = getattr(err, "signum", None) or stop.requested() or signal.SIGINT
+                    stop.request(signum)
                 report.signum = stop.requested()
             if report.signum is not None:  # runs that never started: rows all the same
                 from aofstsm.engine.run import _unfinished
