@@ -109,6 +109,12 @@ def run_study(
         return claims_study.run(
             name, settings, overrides, output_dir, threads, log, before_compile, memory_budget
         )
+    if settings.get("kind") == "realism":  # control period, rig, events (aofstsm.study.realism)
+        from aofstsm.study import realism
+
+        return realism.run(
+            name, settings, overrides, output_dir, threads, log, before_compile, memory_budget
+        )
     if settings.get("include"):
         _check_directories(name, overrides, output_dir)  # before any run
         start = time.perf_counter()
