@@ -19,7 +19,7 @@ from aofstsm.plotting.draw import (
 #: Part 1's panels: the column of the amplitudes table, its axis label and Levant's order.
 _QUANTITIES = (
     ("s_amp", "steady-state max |s|", 2.0),
-    ("sdot_amp", "steady-state max |ṡ| [1/s]", 1.0),
+    ("sdot_amp", "steady-state max |ds/dt| [1/s]", 1.0),
     ("chattering", "chattering [N·m/s]", None),
 )
 
@@ -35,6 +35,7 @@ def chattering_figure_object(amplitudes, slopes):
             for c, (col, ylabel, order) in enumerate(_QUANTITIES):
                 ax = axes[r, c]
                 rows = amplitudes[amplitudes["joint"] == joint]
+                slope_lines = []
                 for label, g in rows.groupby("controller", sort=False):
                     color = controller_color(g["kind"].iloc[0])
                     h = g["control_dt"].to_numpy()
@@ -55,26 +56,29 @@ def chattering_figure_object(amplitudes, slopes):
                             linewidth=1.0,
                             label=f"_{label}",
                         )
-                        ax.annotate(
-                            f"{fit['slope']:.2f}",
-                            (hh[-1] * 1e3, np.exp(fit["intercept"]) * hh[-1] ** fit["slope"]),
-                            xytext=(3, 0),
-                            textcoords="offset points",
-                            fontsize=6,
-                            color=color,
-                            va="center",
-                        )
+                    slope_lines.append((f"slope {fit['slope']:.2f}", color))
+                for k, (text, color) in enumerate(slope_lines):
+                    ax.text(
+                        0.03,
+                        0.96 - 0.09 * k,
+                        text,
+                        transform=ax.transAxes,
+                        fontsize=6,
+                        color=color,
+                        va="top",
+                    )
                 if order is not None:
+                    # The guide through the median of the controllers at the shortest period.
                     h = np.sort(rows["control_dt"].unique())
-                    top = np.nanmax(rows[col].to_numpy())
-                    if np.isfinite(top) and top > 0:
+                    level = np.nanmedian(rows.loc[rows["control_dt"] == h[0], col].to_numpy())
+                    if np.isfinite(level) and level > 0:
                         ax.loglog(
                             h * 1e3,
-                            top * (h / h[-1]) ** order,
+                            level * (h / h[0]) ** order,
                             ":",
                             color="0.5",
                             linewidth=0.9,
-                            label="Levant (2003): s ~ h_c², ṡ ~ h_c" if c == 0 else "_levant",
+                            label="Levant (2003): s ~ h_c², ds/dt ~ h_c" if c == 0 else "_levant",
                         )
                 ax.set_xlabel("control period h_c [ms]")
                 ax.set_ylabel(f"{ylabel}, joint {joint}")
