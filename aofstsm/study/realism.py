@@ -212,9 +212,14 @@ def _chattering_runs(name, settings, overrides):
 
 def chattering_tables(runs, results, window: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Part 1's tables: one row per controller, h_c and joint (``s_amp``, ``sdot_amp``,
-    ``chattering``), and the slopes of each quantity against h_c (``slopes``)."""
+    ``chattering``, ``sliding_violated``: the fraction of the run where super-twisting's
+    necessary sliding condition fails, model §6, NaN where it does not apply), and the slopes
+    of each quantity against h_c (``slopes``)."""
+    from aofstsm.study.tables import sliding_margins
+
     rows = []
-    for (label, h, config), res in zip(runs, results, strict=True):
+    margins = sliding_margins([config for *_, config in runs])
+    for (label, h, config), res, margin in zip(runs, results, margins, strict=True):
         ok = res.status == "ok"
         if ok:
             s_amp, sdot_amp = steady_amplitudes(res.t, res.signal("s"), h, config.dt, window)
@@ -230,6 +235,7 @@ def chattering_tables(runs, results, window: float) -> tuple[pd.DataFrame, pd.Da
                     "sdot_amp": float(sdot_amp[j]) if ok else math.nan,
                     "chattering": res.metric("chattering", j + 1) if ok else math.nan,
                     "rmse_after": res.metric("rmse_after", j + 1) if ok else math.nan,
+                    "sliding_violated": math.nan if margin is None else margin[j],
                 }
             )
     table = pd.DataFrame(rows)
@@ -243,6 +249,7 @@ def chattering_tables(runs, results, window: float) -> tuple[pd.DataFrame, pd.Da
                     "controller": label,
                     "joint": int(joint),
                     "quantity": quantity,
+                    "sliding_violated": float(g["sliding_violated"].max()),
                     **fit,
                     "levant": expected,
                     "agrees": bool(abs(fit["slope"] - expected) <= ORDER_TOLERANCE),
@@ -419,7 +426,18 @@ def report(amplitudes, slopes, claims, events, rig, command, wall, pngs) -> str:
     sl["slope (95 % CI)"] = [
         f"{_g(r.slope)} [{_g(r.ci_low)}, {_g(r.ci_high)}]" for r in sl.itertuples()
     ]
-    sl = sl[["controller", "joint", "quantity", "slope (95 % CI)", "r2", "levant", "agrees"]]
+    sl = sl[
+        [
+            "controller",
+            "joint",
+            "quantity",
+            "slope (95 % CI)",
+            "r2",
+            "levant",
+            "agrees",
+            "sliding_violated",
+        ]
+    ]
     parts = [
         "# The engine under a realistic rig",
         "",
@@ -432,7 +450,10 @@ def report(amplitudes, slopes, claims, events, rig, command, wall, pngs) -> str:
         "and the chattering index (docs/model.md §8). Slopes are least-squares fits in log-log "
         "with their 95 % t-interval (scipy.stats.linregress). Levant (2003): the discrete-time "
         f"super-twisting keeps s = O(h²), ṡ = O(h); `agrees`: |slope − order| <= "
-        f"{ORDER_TOLERANCE}.",
+        f"{ORDER_TOLERANCE}. The orders are those of a super-twisting in its sliding mode: "
+        "`sliding_violated` is the fraction of the run where its necessary condition "
+        "|dη_eq/dt| <= k2 fails (docs/model.md §6; 0: it can slide throughout; – for the "
+        "boundary layer, which is not a super-twisting).",
         "",
         markdown_table(sl),
         "",
