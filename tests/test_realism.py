@@ -158,6 +158,39 @@ def test_torque_limit_rule_against_numpy_inverse_dynamics(plant):
     )
 
 
+def test_friction_rule_is_fractions_of_the_peak_torque():
+    c = RunConfig(trajectory=TrajectoryConfig(kind="paper"), T=3.0, dt=1e-3)
+    t = np.arange(3001) * 1e-3
+    p = c.plant
+    peak = np.abs(_numpy_inverse_dynamics(t, p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.g, 1.0)).max(
+        axis=0
+    )
+    # The paper's q̇_d by hand: its top speeds on the grid.
+    dq1 = 1.5 * np.cos(3 * t) + 0.3 * np.cos(6 * t)
+    dq2 = 0.6 * np.sin(3 * t) - 0.24 * np.cos(6 * t) + 1.2 * np.sin(6 * t)
+    speed = np.array([np.abs(dq1).max(), np.abs(dq2).max()])
+    f = realism.friction_values(c, {"coulomb": 0.05, "viscous": 0.02, "stribeck": 1.5, "v_s": 0.1})
+    np.testing.assert_allclose(f["friction_coulomb"], 0.05 * peak, rtol=1e-10)
+    np.testing.assert_allclose(f["friction_viscous"] * speed, 0.02 * peak, rtol=1e-10)
+    np.testing.assert_allclose(
+        f["friction_stribeck"], [[1.5 * 0.05 * peak[0], 0.1], [1.5 * 0.05 * peak[1], 0.1]]
+    )
+
+
+def test_event_overrides_scale_the_pulse_by_the_limits():
+    values = {"tau_max": np.array([10.0, 80.0]), "payload_mass": 0.1}
+    ov = realism.event_overrides({"pulse": 0.25, "duration": 0.2}, values, 5.0)
+    assert ov == [
+        "plant.pulse_amplitude=[2.5,20]",
+        "plant.pulse_start=5.0",
+        "plant.pulse_duration=0.2",
+    ]
+    assert realism.event_overrides({"payload": True}, values, 4.0) == [
+        "plant.payload_mass=0.1",
+        "plant.payload_time=4.0",
+    ]
+
+
 def test_rig_overrides_carry_the_limits_the_rule_gives():
     from aofstsm.study.definitions import study_settings
 

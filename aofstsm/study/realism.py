@@ -173,22 +173,102 @@ def _config(overrides):
     return validate(to_run_config(compose(list(overrides))))
 
 
-def rig_overrides(name: str, settings: dict, overrides=()) -> list[str]:
-    """The overrides that make the rig of ``study.rig``: the limited actuator at the
-    :func:`torque_limits` of the paper's run (with the study's overrides), the encoder, and
-    ``rig.extra``."""
+def _vector(values) -> str:
+    return "[" + ",".join(f"{x:.6g}" for x in values) + "]"
+
+
+def friction_values(config, rule: dict, peak=None) -> dict[str, object]:
+    """Joint friction by a rule of fractions (``study.rig.friction``), per joint j:
+
+    - Coulomb F_c,j = ``coulomb`` × τpeak_j, the peak inverse-dynamics torque
+      (:func:`inverse_dynamics` along the config's trajectory);
+    - viscous F_v,j = ``viscous`` × τpeak_j / max |q̇_d,j| (the viscous torque at the trajectory's
+      top speed is that fraction of the peak);
+    - Stribeck F_s,j = ``stribeck`` × F_c,j at the velocity ``v_s`` [rad/s].
+
+    Returns the ``plant.friction_*`` values (docs/model.md §14's friction model).
+    """
+    from aofstsm.engine.run import trajectory_rows
+    from aofstsm.trajectories import desired_trajectory
+
+    t = np.arange(int(round(config.T / config.dt)) + 1) * config.dt
+    if peak is None:
+        peak = np.max(np.abs(inverse_dynamics(config, t)), axis=0)
+    _, qd_dot, _ = desired_trajectory(t, config.trajectory.kind, trajectory_rows(config))
+    speed = np.max(np.abs(qd_dot), axis=0)
+    coulomb = float(rule.get("coulomb", 0.0)) * peak
+    out: dict[str, object] = {
+        "friction_coulomb": coulomb,
+        "friction_viscous": float(rule.get("viscous", 0.0)) * peak / np.maximum(speed, 1e-12),
+    }
+    if rule.get("stribeck"):
+        v_s = float(rule.get("v_s", 0.1))
+        out["friction_stribeck"] = [[float(rule["stribeck"]) * f, v_s] for f in coulomb]
+    return out
+
+
+def rig_values(name: str, settings: dict, overrides=()) -> dict:
+    """The numbers of the rig of ``study.rig`` for the paper's run with the study's
+    ``overrides``: ``tau_max`` (:func:`torque_limits`), the friction (:func:`friction_values`,
+    when ``rig.friction`` is set) and the payload's mass (``rig.payload_ratio`` × the last link's
+    mass, when set)."""
     rig = settings.get("rig") or {}
     base = _config([f"experiment={name}", *overrides])
-    limits = torque_limits(base, float(rig.get("torque_factor", 2.0)))
-    tau = ",".join(f"{x:.6g}" for x in limits)
-    return [
+    factor = float(rig.get("torque_factor", 2.0))
+    tau_max = torque_limits(base, factor)
+    values: dict = {"tau_max": tau_max}
+    if rig.get("friction"):
+        values["friction"] = friction_values(base, rig["friction"], tau_max / factor)
+    if rig.get("payload_ratio"):
+        values["payload_mass"] = float(rig["payload_ratio"]) * float(base.plant.m2)
+    return values
+
+
+def _payload(values: dict, at: float) -> list[str]:
+    m = values.get("payload_mass")
+    return [] if not m else [f"plant.payload_mass={m:.6g}", f"plant.payload_time={at!r}"]
+
+
+def rig_overrides(name: str, settings: dict, overrides=(), payload: bool = True) -> list[str]:
+    """The overrides that make the rig of ``study.rig`` (:func:`rig_values`): the limited
+    actuator at ``tau_max``, the encoder of ``counts_per_rev`` with its ``delay``, the friction,
+    the payload picked up at ``payload_time`` (unless ``payload`` is false) and ``rig.extra``."""
+    rig = settings.get("rig") or {}
+    values = rig_values(name, settings, overrides)
+    out = [
         "actuator=limited",
-        f"actuator.tau_max=[{tau}]",
+        f"actuator.tau_max={_vector(values['tau_max'])}",
         "sensor=encoder",
         f"sensor.counts_per_rev={int(rig.get('counts_per_rev', 2**14))}",
         f"sensor.delay={int(rig.get('delay', 1))}",
-        *rig.get("extra", []),
     ]
+    for key, value in (values.get("friction") or {}).items():
+        text = (
+            "[" + ",".join(_vector(pair) for pair in value) + "]"
+            if key == "friction_stribeck"
+            else _vector(value)
+        )
+        out.append(f"plant.{key}={text}")
+    if payload:
+        out += _payload(values, float(rig.get("payload_time", 5.0)))
+    return [*out, *rig.get("extra", [])]
+
+
+def event_overrides(event: dict, values: dict, at: float) -> list[str]:
+    """The overrides of one event of ``study.events.cases`` at time ``at``: ``{payload: true}``
+    picks up the rig's payload; ``{pulse: f, duration: d}`` adds a torque pulse of f × tau_max
+    per joint over [at, at + d); ``overrides`` adds its own."""
+    out = []
+    if event.get("payload"):
+        out += _payload(values, at)
+    if event.get("pulse"):
+        amp = float(event["pulse"]) * np.asarray(values["tau_max"])
+        out += [
+            f"plant.pulse_amplitude={_vector(amp)}",
+            f"plant.pulse_start={at!r}",
+            f"plant.pulse_duration={float(event.get('duration', 0.1))!r}",
+        ]
+    return [*out, *event.get("overrides", [])]
 
 
 def _chattering_runs(name, settings, overrides):
@@ -295,11 +375,17 @@ def _claims_part(name, settings, overrides, rig, out, threads, memory_budget, lo
     return table, frame, files
 
 
-def _event_runs(name, settings, overrides, rig):
+def _event_runs(name, settings, overrides):
     spec = settings.get("events") or {}
+    if not spec.get("cases"):
+        return []
     controllers = settings["chattering"]["controllers"]
+    rig = rig_overrides(name, settings, overrides, payload=False)
+    values = rig_values(name, settings, overrides)
+    at = float(spec.get("time", 5.0))
     runs = []
-    for event, ev in (spec.get("cases") or {}).items():
+    for event, case in spec["cases"].items():
+        ev = event_overrides(case, values, at)
         for label, ov in controllers.items():
             full = [
                 f"experiment={name}",
@@ -367,7 +453,7 @@ def run(
     start = time.perf_counter()
     chat_runs = _chattering_runs(name, settings, overrides)
     rig = rig_overrides(name, settings, overrides)
-    ev_runs = _event_runs(name, settings, overrides, rig)
+    ev_runs = _event_runs(name, settings, overrides)
     claim_configs = [
         f[3] for f in claim_runs(name, settings, (f"experiment={name}", *overrides, *rig))
     ]
