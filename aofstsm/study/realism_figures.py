@@ -115,6 +115,8 @@ def events_figure_object(runs, results, spec: dict):
                     label=label,
                 )
                 ax.axvline(t_event, color="0.4", linestyle=":", linewidth=0.8)
+                # From a second before the event: the start-up transient is not the subject.
+                ax.set_xlim(max(0.0, t_event - 1.0), float(t[-1]))
                 ax.set_xlabel("t [s]")
                 ax.set_ylabel(f"|e_{j + 1}| [rad], {event}")
         legend_below(fig, axes)
