@@ -248,6 +248,26 @@ def test_realism_study_refuses_a_bad_value_before_any_run(tmp_path):
     from aofstsm.config.tree import ConfigError
     from aofstsm.study.runner import run_study
 
-    with pytest.raises(ConfigError, match="control_dt"):
-        run_study("realism", [*TINY, "study.chattering.control_dt=[1.5e-4]"], tmp_path)
+    with pytest.raises(ConfigError, match="^control_dt = 0.00015"):
+        bad = "study.chattering.control_dt=[1.0e-4,1.5e-4,2.0e-4]"
+        run_study("realism", [*TINY, bad], tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("study.chattering.control_dt=[1.0e-4,2.0e-4]", "study.chattering.control_dt"),
+        ("study.chattering.window=5.0", "study.chattering.window"),
+        ("study.rig.torque_factor=0", "study.rig.torque_factor"),
+        ("+study.rig.payload_ratio=-1", "study.rig.payload_ratio"),
+        ("study.events.band=-2", "study.events.band"),
+    ],
+)
+def test_realism_settings_refused_by_name(override, field, tmp_path):
+    from aofstsm.config.tree import ConfigError
+    from aofstsm.study.runner import run_study
+
+    with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
+        run_study("realism", [*TINY, override], tmp_path)
     assert not any(tmp_path.iterdir())

@@ -271,6 +271,42 @@ def event_overrides(event: dict, values: dict, at: float) -> list[str]:
     return [*out, *event.get("overrides", [])]
 
 
+def check_settings(settings: dict) -> None:
+    """Refuse a ``study`` node of the realism kind that cannot give its tables, naming the field
+    (the runs' own values are refused by the config's validation)."""
+    from aofstsm.values import ConfigError
+
+    def positive(field, value):
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+            raise ConfigError(field, value, "a number > 0")
+
+    spec = settings.get("chattering") or {}
+    periods = spec.get("control_dt")
+    if not isinstance(periods, list) or len(periods) < 3:
+        raise ConfigError(
+            "study.chattering.control_dt", periods, "a list of at least three periods (a slope)"
+        )
+    for field in ("dt", "T", "window"):
+        positive(f"study.chattering.{field}", spec.get(field))
+    if not spec["window"] <= spec["T"]:
+        raise ConfigError(
+            "study.chattering.window", spec["window"], f"at most study.chattering.T = {spec['T']}"
+        )
+    if not spec.get("controllers"):
+        raise ConfigError("study.chattering.controllers", spec.get("controllers"), "at least one")
+    rig = settings.get("rig") or {}
+    positive("study.rig.torque_factor", rig.get("torque_factor", 2.0))
+    for key, value in (rig.get("friction") or {}).items():
+        if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+            raise ConfigError(f"study.rig.friction.{key}", value, "a number >= 0")
+    ratio = rig.get("payload_ratio", 0.0)
+    if isinstance(ratio, bool) or not isinstance(ratio, int | float) or ratio < 0:
+        raise ConfigError("study.rig.payload_ratio", ratio, "a number >= 0")
+    events = settings.get("events") or {}
+    for field in ("window", "band"):
+        positive(f"study.events.{field}", events.get(field, 1.0))
+
+
 def _chattering_runs(name, settings, overrides):
     spec = settings["chattering"]
     runs = []
@@ -449,6 +485,7 @@ def run(
     from aofstsm.study.compare import claim_runs
     from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
 
+    check_settings(settings)
     out = Path(output_dir)
     start = time.perf_counter()
     chat_runs = _chattering_runs(name, settings, overrides)
