@@ -213,6 +213,9 @@ TINY = [
     "study.chattering.control_dt=[1.0e-4,2.0e-4,5.0e-4]",
     "study.chattering.T=0.6",
     "study.chattering.window=0.2",
+    "study.rig.payload_time=0.6",
+    "study.events.time=0.6",
+    "study.events.window=0.3",
 ]
 
 

@@ -5,7 +5,8 @@
 #    steady-state amplitude of s and of s_dot and the chattering index, with least-squares
 #    slopes in log-log against Levant's (2003) discrete-time orders for super-twisting;
 # 2. the claims under a rig: torque limits from the arm's inverse dynamics, a 14-bit encoder, a
-#    one-sample delay, decided by the claims' rules over paired samples;
+#    one-sample delay, joint friction and a payload picked up at 5 s (docs/model.md §14: needs
+#    the plant's friction and payload fields), decided by the claims' rules over paired samples;
 # 3. robustness to the events in study.events: the error before and after, the recovery time.
 study:
   name: realism
@@ -25,6 +26,13 @@ study:
     torque_factor: 2.0   # tau_max = factor x the largest inverse-dynamics torque, per joint
     counts_per_rev: 16384  # a 14-bit encoder
     delay: 1             # [control samples]
+    # Joint friction by a rule (no measured arm to take it from): Coulomb 5 % of the joint's peak
+    # inverse-dynamics torque, viscous 5 % of it at the trajectory's top speed, a Stribeck hump
+    # 1.5 x Coulomb at 0.1 rad/s (the LuGre/Stribeck shape of Armstrong-Helouvry, Dupont and
+    # Canudas de Wit, Automatica 30(7), 1994).
+    friction: {coulomb: 0.05, viscous: 0.05, stribeck: 1.5, v_s: 0.1}
+    payload_ratio: 1.0   # a payload of the last link's own mass m2 at its tip ...
+    payload_time: 5.0    # ... picked up at this time [s]
     extra: []            # further rig overrides (every run of parts 2 and 3)
   # Part 2: the claims' machinery (aofstsm.study.compare), its rules and statistics.
   samples: 30
@@ -58,6 +66,9 @@ study:
   events:
     time: 5.0          # the event's time [s]
     band: 2.0          # recovery: the error stays within band x its level before the event
-    window: 1.0        # the level before: max |e| over [time - window, time) [s]
+    window: 2.1        # the level before: max |e| over [time - window, time) [s], one period
+                       # of the paper's trajectory (2 pi / 3 s): the error is periodic with it
     common: [observer=state, noise=none, "controller.N=[0.5,5.0]", "observer.L=1.0e4"]
-    cases: {}
+    cases:
+      payload pickup: {payload: true}               # the rig's payload, picked up at `time`
+      torque pulse: {pulse: 0.25, duration: 0.1}    # 0.25 x tau_max per joint for 0.1 s
