@@ -226,10 +226,10 @@ def test_realism_study_end_to_end(tmp_path):
     outcome = run_study("realism", TINY, tmp_path, log=lines.append)
     claims = pd.read_parquet(tmp_path / "claims.parquet")
     assert tuple(claims.columns) == cl.COLUMNS
-    # One row per rule and comparator: 4 rules x 5 comparators.
-    assert len(claims) == 20 and set(claims["verdict"]) <= {"holds", "does_not_hold", "undecided"}
+    # One row per rule and comparator: 4 rules x 5 comparators, 2 for the anti-windup.
+    assert len(claims) == 22 and set(claims["verdict"]) <= {"holds", "does_not_hold", "undecided"}
     table = pd.read_parquet(tmp_path / "table.parquet")
-    assert len(table) == 6 * 3  # six sides, three paired samples each
+    assert len(table) == 8 * 3  # 6 + 2 sides (per comparison case), three paired samples each
     amplitudes = pd.read_parquet(tmp_path / "chattering.parquet")
     assert len(amplitudes) == 3 * 3 * 2  # controllers x periods x joints
     slopes = pd.read_parquet(tmp_path / "slopes.parquet")
@@ -244,7 +244,7 @@ def test_realism_study_end_to_end(tmp_path):
         assert (tmp_path / name).is_file(), name
     report = (tmp_path / "REPORT.md").read_text()
     assert "Levant" in report and "actuator.tau_max=" in report
-    assert outcome.claims is not None and len(outcome.claims) == 20
+    assert outcome.claims is not None and len(outcome.claims) == 22
 
 
 def test_realism_study_refuses_a_bad_value_before_any_run(tmp_path):
@@ -263,7 +263,7 @@ def test_realism_study_refuses_a_bad_value_before_any_run(tmp_path):
         ("study.chattering.control_dt=[1.0e-4,2.0e-4]", "study.chattering.control_dt"),
         ("study.chattering.window=5.0", "study.chattering.window"),
         ("study.rig.torque_factor=0", "study.rig.torque_factor"),
-        ("+study.rig.payload_ratio=-1", "study.rig.payload_ratio"),
+        ("study.rig.payload_ratio=-1", "study.rig.payload_ratio"),
         ("study.events.band=-2", "study.events.band"),
     ],
 )

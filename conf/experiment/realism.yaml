@@ -62,6 +62,17 @@ study:
            statement: "chatters less than the comparator on the rig at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "tracks better than the comparator on the rig"}
+    # The saturating rig with and without the super-twisting anti-windup (docs/model.md §6).
+    - case: "SF, no noise, rig, anti-windup"
+      factors: [initial_condition, trajectory, plant]
+      a: {"AOFSTSM + anti-windup (SF)": [controller=aofstsm, observer=state, noise=none,
+                                         controller.anti_windup=true]}
+      b: {"AOFSTSM (SF)": [controller=aofstsm, observer=state, noise=none]}
+      rules:
+        - {claim: "W", metric: rmse_after, precondition: finishes,
+           statement: "the anti-windup tracks better on the saturating rig"}
+        - {claim: "W", metric: convergence_time_j2, effect: difference, censored: true,
+           statement: "the anti-windup converges sooner on the saturating rig (joint 2)"}
   # Part 3: each event runs every controller of part 1 on the rig (paper's run, "as intended").
   events:
     time: 5.0          # the event's time [s]
