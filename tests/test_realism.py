@@ -240,6 +240,10 @@ def test_realism_study_end_to_end(tmp_path):
         (slopes["controller"] == "STA") & (slopes["joint"] == 2) & (slopes["quantity"] == "s_amp")
     ].iloc[0]
     assert row["slope"] == pytest.approx(realism.fit_slope(g["control_dt"], g["s_amp"])["slope"])
+    # Levant's orders are asked of the super-twisting laws' s and ds/dt only.
+    assert slopes.loc[slopes["controller"] == "boundary-layer SMC", "agrees"].isna().all()
+    assert slopes.loc[slopes["quantity"] == "chattering", "agrees"].isna().all()
+    assert slopes.loc[slopes["controller"] == "STA", "agrees"].notna().sum() == 4
     for name in ("REPORT.md", "claims.md", "realism_chattering.png", "realism_chattering.pdf"):
         assert (tmp_path / name).is_file(), name
     report = (tmp_path / "REPORT.md").read_text()

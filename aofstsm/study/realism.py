@@ -368,7 +368,13 @@ def chattering_tables(runs, results, window: float) -> tuple[pd.DataFrame, pd.Da
                     "sliding_violated": float(g["sliding_violated"].max()),
                     **fit,
                     "levant": expected,
-                    "agrees": bool(abs(fit["slope"] - expected) <= ORDER_TOLERANCE),
+                    # Levant's orders are a super-twisting's (a boundary layer has none) and
+                    # are of s and ṡ only: elsewhere the question does not arise.
+                    "agrees": (
+                        bool(abs(fit["slope"] - expected) <= ORDER_TOLERANCE)
+                        if math.isfinite(expected) and g["sliding_violated"].notna().all()
+                        else None
+                    ),
                 }
             )
     return table, pd.DataFrame(slopes)
