@@ -82,4 +82,4 @@ study:
     common: [observer=state, noise=none, "controller.N=[0.5,5.0]", "observer.L=1.0e4"]
     cases:
       payload pickup: {payload: true}               # the rig's payload, picked up at `time`
-      torque pulse: {pulse: 0.25, duration: 0.1}    # 0.25 x tau_max per joint for 0.1 s
+      torque pulse: {pulse: 1.0, duration: 0.1}     # tau_max per joint for 0.1 s
