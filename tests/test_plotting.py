@@ -356,7 +356,9 @@ def test_robustness_marks_diverged_levels():
     markers = [line for line in fig.axes[0].get_lines() if line.get_gid() == "diverged"]
     assert markers and list(markers[0].get_xdata()) == [10.0]
     texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
-    assert "FONFTSM (SF); diverged at level 10" in texts
+    assert texts == ["AOFSTSM (SF)", "FONFTSM (SF)"]  # each case once
+    notes = [t.get_text() for t in fig.axes[0].texts if t.get_gid() == "note"]
+    assert notes == ["diverged at level (seeds):\nFONFTSM (SF): 10"]
 
 
 # ------------------------------------------------------------------ timeseries() and its CLI

@@ -92,6 +92,18 @@ def _expand_study(name: str, overrides: tuple[str, ...], where: tuple) -> tuple[
     return tuple(_expand(name, overrides))
 
 
+def _seeds(value) -> list[int]:
+    """``study.seeds``: a count n (seeds 0 … n−1), a list of seeds, or nothing (no replicates)."""
+    if value is None:
+        return []
+    if isinstance(value, bool) or not isinstance(value, (int, list)):
+        raise ValueError(f"study.seeds = {value!r} is not allowed: a count n ≥ 1 or a list of ints")
+    seeds = list(range(value)) if isinstance(value, int) else value
+    if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise ValueError(f"study.seeds = {value!r} is not allowed: a count n ≥ 1 or a list of ints")
+    return seeds
+
+
 def _expand(name: str, overrides) -> list[StudyRun]:
     base = [f"experiment={name}", *overrides]
     cfg = _compose(base, with_hydra=True)
@@ -115,16 +127,24 @@ def _expand(name: str, overrides) -> list[StudyRun]:
                         for k, b in zip(spec["keys"], spec["base"], strict=True)
                     ]
                     ov = (*base, *case_overrides, *extra)
-                    runs.append(
-                        StudyRun(
-                            f"{case}, {axis} = {level}",
-                            case,
-                            ov,
-                            to_run_config(_compose(ov)),
-                            axis,
-                            float(level),
+                    config = to_run_config(_compose(ov))
+                    label = f"{case}, {axis} = {level}"
+                    # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1 (one
+                    # composition per point: the seed is the only field that changes).
+                    for seed in _seeds(settings.get("seeds")) or [None]:
+                        if seed is None:
+                            runs.append(StudyRun(label, case, ov, config, axis, float(level)))
+                            continue
+                        runs.append(
+                            StudyRun(
+                                f"{label}, seed = {seed}",
+                                case,
+                                (*ov, f"seed={seed}"),
+                                config.replace(seed=seed),
+                                axis,
+                                float(level),
+                            )
                         )
-                    )
         return runs
     params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) or {}
     keys = list(params)

@@ -203,6 +203,42 @@ def _columns_title(axes, titles):
 
 
 # --------------------------------------------------------------------------------------------
+# One figure per setting (``study.figure_split``; the PUMA 560 study)
+# --------------------------------------------------------------------------------------------
+
+
+def _split_value(key: str, config) -> tuple[str, str]:
+    """(file-name part, title part) of ``config``'s value of split key ``key``."""
+    if key == "feedback":
+        sf = config.observer.feedback == "state"
+        return ("sf", "state feedback (SF)") if sf else ("of", "output feedback (OF)")
+    if key == "noise":
+        noisy = config.noise.power > 0
+        return ("noise", "paper's noise") if noisy else ("clean", "no noise")
+    if key == "controller":
+        from aofstsm.plotting.draw import CONTROLLER_NAMES
+
+        kind = config.controller.kind
+        return (kind, CONTROLLER_NAMES.get(kind, kind))
+    raise ValueError(
+        f"study.figure_split: {key!r} is not allowed: each one of 'feedback', 'noise', 'controller'"
+    )
+
+
+def split_runs(runs, keys) -> dict[tuple[str, str], list[int]]:
+    """The indices of ``runs`` grouped by their values of ``keys`` (in run order), keyed by
+    (file-name suffix, title suffix): a figure drawn per group compares only what differs
+    within it (the controllers of one feedback and noise setting, say), so a noisy band never
+    hides a clean trace and a legend lists a handful of curves."""
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, run in enumerate(runs):
+        parts = [_split_value(k, run.config) for k in keys]
+        key = ("_".join(p[0] for p in parts), ", ".join(p[1] for p in parts))
+        groups.setdefault(key, []).append(i)
+    return groups
+
+
+# --------------------------------------------------------------------------------------------
 # Position (paper Figs. 3 and 6)
 # --------------------------------------------------------------------------------------------
 
@@ -516,13 +552,31 @@ def _sparse_log_labels(ax) -> None:
     ax.yaxis.set_minor_formatter(NullFormatter())
 
 
+#: A robustness case whose name ends so runs at tuned gains: square markers, the printed
+#: gains' twin keeps round ones (same controller colour and feedback dash).
+TUNED_SUFFIX = ", tuned"
+
+
 def robustness_figure(
-    table, axes_spec: dict, title: str, metrics=("rmse_after_j1", "rmse_after_j2", "chattering")
+    table,
+    axes_spec: dict,
+    title: str,
+    metrics=("rmse_after_j1", "rmse_after_j2", "chattering"),
+    omitted: str | None = None,
 ):
-    """Metric-vs-level curves per case, one column per axis and one row per metric; a level
-    at which a case diverged is a stop marker on the panel's top edge. A log axis spanning less
-    than 1.5 decades is labelled at 1, 2 and 5 × 10^k only (matplotlib's minor labels crowd
-    there). A feedback of a drawn controller that the study leaves out is named in the title."""
+    """Metric-vs-level curves per case, one row per axis and one column per metric.
+
+    A case's point is the mean over its seeds that did not diverge, with the 95 % bootstrap CI
+    over the seeds as a band (:func:`aofstsm.study.robustness.summarise`; one seed: no band).
+    A level at which a case diverged is a stop marker on the panel's top edge, and a note in
+    the row's first panel says at which levels and, with several seeds, for how many of them
+    (the legend lists each case once). A log axis spanning
+    less than 1.5 decades is labelled at 1, 2 and 5 × 10^k only (matplotlib's minor labels
+    crowd there). A feedback of a drawn controller that the study leaves out is named in the
+    title, with the reason when ``omitted`` gives one.
+    """
+    from aofstsm.study.robustness import summarise
+
     axis_names = list(axes_spec)
     shown = set(zip(table["controller"], table["feedback"], strict=True))
     absent = [
@@ -531,13 +585,17 @@ def robustness_figure(
         for f in ("SF", "OF")
         if (c, f) not in shown
     ]
-    if absent:
+    if omitted:
+        title = f"{title}\n({omitted})"
+    elif absent:
         title = f"{title}\n({', '.join(absent)}: not in this study)"
+    stats = summarise(table, metrics)
     with paper_style():
-        fig, grid = new_figure(len(metrics), len(axis_names), width="two", row_height=1.6)
-        for c, axis in enumerate(axis_names):
-            part = table[table["axis"] == axis]
-            for r, metric in enumerate(metrics):
+        fig, grid = new_figure(len(axis_names), len(metrics), width="two", row_height=1.5)
+        for r, axis in enumerate(axis_names):
+            part = stats[stats["axis"] == axis]
+            lost_text: list[str] = []
+            for c, metric in enumerate(metrics):
                 ax = grid[r, c]
                 lost_levels = []
                 for case, rows in part.groupby("case", sort=False):
@@ -547,14 +605,40 @@ def robustness_figure(
                         first["controller"],
                         "state" if first["feedback"] == "SF" else "output",
                     )
-                    ok = rows["status"] == "ok"
-                    div = rows["level"][~ok].tolist()
-                    label = case + (
-                        "" if not div else "; diverged at level " + ", ".join(f"{v:g}" for v in div)
-                    )
+                    tuned = str(case).endswith(TUNED_SUFFIX)
+                    lost = rows[rows["diverged"] > 0]
+                    div = lost["level"].tolist()
+                    if div and c == 0:  # said once per row, in its first panel
+                        lost_text.append(
+                            f"{case}: "
+                            + ", ".join(
+                                f"{v:g}" if k == n else f"{v:g} ({k}/{n})"
+                                for v, k, n in zip(div, lost["diverged"], lost["n"], strict=True)
+                            )
+                        )
+                    has = np.isfinite(rows[metric])
+                    x = rows["level"][has]
                     ax.plot(
-                        rows["level"][ok], rows[metric][ok], marker="o", ms=3, label=label, **style
+                        x,
+                        rows[metric][has],
+                        marker="s" if tuned else "o",
+                        ms=3,
+                        mfc=style["color"] if tuned else "white",
+                        label=case,
+                        **style,
                     )
+                    low, high = rows[f"{metric}_low"][has], rows[f"{metric}_high"][has]
+                    band = np.isfinite(low) & np.isfinite(high)
+                    if band.any():
+                        ax.fill_between(
+                            x[band],
+                            low[band],
+                            high[band],
+                            color=style["color"],
+                            alpha=0.18,
+                            lw=0,
+                            gid="ci",
+                        )
                     lost_levels.append((div, style))
                 ax.set_yscale("log")
                 lo, hi = ax.get_ylim()
@@ -575,9 +659,14 @@ def robustness_figure(
                         )
                 ax.set_ylim(lo, hi)
                 _sparse_log_labels(ax)
+                if c == 0 and lost_text:
+                    note(ax, "diverged at level (seeds):\n" + "\n".join(lost_text))
                 ax.set_xlabel(axes_spec[axis].get("label", axis))
                 ax.set_ylabel(axis_label(metric))
                 ax.grid(alpha=0.3, which="both")
+        n = int(stats["n"].max()) if len(stats) else 0
+        if n > 1:
+            title += f"\nmean over {n} noise seeds per point, band: 95 % bootstrap CI"
         fig.suptitle(title)
         legend_below(fig, grid)
     return fig
@@ -589,6 +678,7 @@ def robustness(
     path: Path,
     title: str,
     metrics=("rmse_after_j1", "rmse_after_j2", "chattering"),
+    omitted: str | None = None,
 ) -> list[Path]:
-    """Metric-vs-level curves per case (see :func:`robustness_figure`)."""
-    return _save(robustness_figure(table, axes_spec, title, metrics), path)
+    """Metric-vs-level curves per case with CI bands (see :func:`robustness_figure`)."""
+    return _save(robustness_figure(table, axes_spec, title, metrics, omitted), path)

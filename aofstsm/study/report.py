@@ -123,20 +123,10 @@ def _n_paragraph(table: pd.DataFrame) -> str:
 
 
 def robustness(table: pd.DataFrame) -> str:
-    t = _rows(table, "robustness")
-    return markdown_table(
-        t,
-        [
-            "case",
-            "axis",
-            "level",
-            "status",
-            "rmse_after_j1",
-            "rmse_after_j2",
-            "chattering",
-            "peak_torque",
-        ],
-    )
+    """Mean [95 % bootstrap CI] over the seeds per point (:mod:`aofstsm.study.robustness`)."""
+    from aofstsm.study import robustness as rb
+
+    return rb.markdown(_rows(table, "robustness"))
 
 
 def puma(table: pd.DataFrame) -> str:
@@ -493,7 +483,7 @@ Each row changes one of them on the paper's run (`conf/experiment/interpretation
 {interpretations(table)}
 {_n_paragraph(table)}
 
-## Robustness (noise power 0…10× the paper's; link masses ±50 %)
+## Robustness (I1, I2, l1, l2, payload, disturbance, noise; printed and tuned gains)
 
 {robustness(table)}
 ## Beyond two joints: PUMA 560 (`conf/experiment/puma560.yaml`)

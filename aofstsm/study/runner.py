@@ -74,6 +74,14 @@ def _progress_line(name: str, done: list, total: int, elapsed: float) -> str:
     return f"{name}: {len(done)}/{total} parts, {runs} runs, {elapsed:.0f} s elapsed{eta}"
 
 
+def _split_keys(split, figure: str) -> list[str]:
+    """The keys ``study.figure_split`` splits ``figure`` by (:func:`figures.split_runs`): a list
+    for every figure, or a mapping figure → list (a figure it does not name is drawn whole)."""
+    if isinstance(split, dict):
+        return list(split.get(figure) or [])
+    return list(split or [])
+
+
 def run_study(
     name: str,
     overrides=(),
@@ -193,7 +201,18 @@ def run_study(
     for fig in settings.get("figures", []):
         path = output_dir / f"{name}_{fig}"
         if fig == "robustness":
-            files += drawing.draw(fig, table, settings["axes"], path, title, path=path)
+            from aofstsm.study.robustness import METRICS
+
+            spec = (settings["axes"], path, title, METRICS, settings.get("omitted"))
+            files += drawing.draw(fig, table, *spec, path=path)
+        elif _split_keys(settings.get("figure_split"), fig):  # one figure per setting
+            from aofstsm.study.figures import split_runs
+
+            keys = _split_keys(settings["figure_split"], fig)
+            for (suffix, what), idx in split_runs(runs, keys).items():
+                sub = output_dir / f"{name}_{fig}_{suffix}"
+                args = ([runs[i] for i in idx], [batch[i] for i in idx], sub, f"{title}: {what}")
+                files += drawing.draw(fig, *args, path=sub)
         else:
             files += drawing.draw(fig, runs, list(batch), path, title, path=path)
     return StudyOutcome(name, table, files)

@@ -40,6 +40,12 @@ study:
   name: puma560
   title: "PUMA 560: AOFSTSM vs FONFTSM and OFSTSM, SF/OF, with and without noise"
   figures: [tracking_error, torque]
+  # One message per figure: the tracking errors compare the three controllers at one feedback
+  # and noise setting (4 figures, 3 curves each); the torques show one controller, SF against
+  # OF, at one noise setting (6 figures), so no noisy band hides a clean trace.
+  figure_split:
+    tracking_error: [feedback, noise]
+    torque: [controller, noise]
 
 hydra:
   sweeper:
