@@ -114,6 +114,10 @@ def _expand(name: str, overrides) -> list[StudyRun]:
         from aofstsm.study.compare import claim_runs
 
         return [StudyRun(*fields) for fields in claim_runs(name, settings, tuple(base))]
+    if settings.get("kind") == "stability":  # grids of cells (aofstsm.study.stability)
+        from aofstsm.study.stability import map_runs
+
+        return [StudyRun(*fields) for fields in map_runs(settings, tuple(base))]
     runs: list[StudyRun] = []
     if settings.get("cases"):
         for case, case_overrides in settings["cases"].items():

@@ -682,3 +682,16 @@ def robustness(
 ) -> list[Path]:
     """Metric-vs-level curves per case with CI bands (see :func:`robustness_figure`)."""
     return _save(robustness_figure(table, axes_spec, title, metrics, omitted), path)
+
+
+# --------------------------------------------------------------------------------------------
+# Stability maps (heat maps over two settings)
+# --------------------------------------------------------------------------------------------
+
+
+def stability(table, maps: dict, path: Path, title: str) -> list[Path]:
+    """Heat maps of divergence fraction and tracking per map
+    (:func:`aofstsm.study.stability.stability_figure`)."""
+    from aofstsm.study.stability import stability as draw_maps
+
+    return draw_maps(table, maps, path, title)

@@ -129,6 +129,17 @@ def robustness(table: pd.DataFrame) -> str:
     return rb.markdown(_rows(table, "robustness"))
 
 
+def stability_section(table: pd.DataFrame) -> str:
+    """The stability maps' cells (:mod:`aofstsm.study.stability`), as the preset defines them."""
+    from aofstsm.study import stability as sm
+    from aofstsm.study.definitions import study_settings
+
+    t = _rows(table, "stability")
+    if t.empty:
+        return "(not run)\n"
+    return sm.markdown(t, study_settings("stability")["maps"])
+
+
 def puma(table: pd.DataFrame) -> str:
     t = _rows(table, "puma560")
     if t.empty:
@@ -485,7 +496,14 @@ Each row changes one of them on the paper's run (`conf/experiment/interpretation
 
 ## Robustness (I1, I2, l1, l2, payload, disturbance, noise; printed and tuned gains)
 
+One axis at a time about the paper's run under the paper's noise (`conf/experiment/robustness.yaml`,
+which says where the tuned gains come from); each point: mean over its noise seeds that did not
+diverge [95 % bootstrap CI], and how many of its seeds diverged.
+
 {robustness(table)}
+## Stability maps (divergence and tracking over L × N in OF, β × ν in SF)
+
+{stability_section(table)}
 ## Beyond two joints: PUMA 560 (`conf/experiment/puma560.yaml`)
 
 The model-free claim on a 6-DOF arm (serial-arm plant, sum-of-sines trajectory, per-joint N =

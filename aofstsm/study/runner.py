@@ -157,7 +157,7 @@ def run_study(
             files.append(write_text(text, output_dir / "REPORT.md"))
         return StudyOutcome(name, table, files, children)
 
-    needs_series = any(f != "robustness" for f in settings.get("figures", []))
+    needs_series = any(f not in ("robustness", "stability") for f in settings.get("figures", []))
     if not needs_series:
         overrides = (*overrides, "output.timeseries=false")
     runs = expand_study(name, overrides)
@@ -205,6 +205,8 @@ def run_study(
 
             spec = (settings["axes"], path, title, METRICS, settings.get("omitted"))
             files += drawing.draw(fig, table, *spec, path=path)
+        elif fig == "stability":  # heat maps from the table (aofstsm.study.stability)
+            files += drawing.draw(fig, table, settings["maps"], path, title, path=path)
         elif _split_keys(settings.get("figure_split"), fig):  # one figure per setting
             from aofstsm.study.figures import split_runs
 

@@ -1,7 +1,7 @@
 # @package _global_
 # The paper's whole Section 5 in one go (the README's first command):
 #   aofstsm experiment=paper
-# runs fig2_beta, figs3_5_clean, figs6_8_noise and robustness, and writes their Parquet
+# runs fig2_beta, figs3_5_clean, figs6_8_noise, robustness, stability, ..., and writes their Parquet
 # results, figures (PNG + PDF), the metrics table (Parquet + Markdown) and REPORT.md.
 # As a --multirun it is the grid covering all of them (24 jobs).
 study:
@@ -10,7 +10,7 @@ study:
   report: true
   include: [fig2_beta, figs3_5_clean, figs6_8_noise, fig2_beta_matched, figs3_5_matched,
             figs6_8_matched, robustness, interpretations, claim1_search,
-            claim2_search, puma560, claims]
+            claim2_search, puma560, stability, claims]
 hydra:
   sweeper:
     params:

@@ -38,14 +38,15 @@ T: 10.0
 
 study:
   name: puma560
-  title: "PUMA 560: AOFSTSM vs FONFTSM and OFSTSM, SF/OF, with and without noise"
+  title: "PUMA 560: AOFSTSM, FONFTSM and OFSTSM"
   figures: [tracking_error, torque]
-  # One message per figure: the tracking errors compare the three controllers at one feedback
-  # and noise setting (4 figures, 3 curves each); the torques show one controller, SF against
-  # OF, at one noise setting (6 figures), so no noisy band hides a clean trace.
+  # One message per figure: at one feedback and noise setting (4 settings, one figure each),
+  # how the three controllers track, and what torque each demands (a pair of columns per
+  # controller, its own scale: every panel holds one trace, so no noisy band hides a clean
+  # one). The SF/OF and noise comparisons are the metrics table's.
   figure_split:
     tracking_error: [feedback, noise]
-    torque: [controller, noise]
+    torque: [feedback, noise]
 
 hydra:
   sweeper:
