@@ -56,6 +56,7 @@ nav:
       - More than one machine (Ray): guide/ray.md
       - Tuning: guide/tuning.md
       - Comparing controllers: guide/compare.md
+      - Robustness, stability maps, PUMA 560: guide/robustness.md
   - API reference: api.md
   - Reports:
       - Reproduction of the paper: reproduction.md
