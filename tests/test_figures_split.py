@@ -15,7 +15,7 @@ def test_puma_runs_split_into_four_settings_of_three_controllers():
     keys = study_settings("puma560")["figure_split"]["tracking_error"]
     groups = figures.split_runs(runs, keys)
     assert {suffix for suffix, _ in groups} == {"sf_clean", "sf_noise", "of_clean", "of_noise"}
-    for (suffix, title), idx in groups.items():
+    for (_, title), idx in groups.items():
         group = [runs[i].config for i in idx]
         assert sorted(c.controller.kind for c in group) == ["aofstsm", "fonftsm", "ofstsm"]
         # Within a figure: one feedback, one noise setting (what the title names).
