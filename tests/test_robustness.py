@@ -106,3 +106,13 @@ def test_the_preset_runs_every_point_over_its_seeds_at_printed_and_tuned_gains()
 def test_bad_seeds_are_refused(bad):
     with pytest.raises(ValueError, match="study.seeds"):
         _seeds(bad)
+
+
+def test_seeds_replicate_cases_without_axes_too():
+    plain = expand_study("interpretations")
+    seeded = expand_study("interpretations", ["+study.seeds=3"])
+    assert len(seeded) == 3 * len(plain)
+    for i, run in enumerate(plain):
+        copies = seeded[3 * i : 3 * i + 3]
+        assert [c.config.seed for c in copies] == [0, 1, 2]
+        assert all(c.config.replace(seed=run.config.seed) == run.config for c in copies)

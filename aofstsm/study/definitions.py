@@ -120,10 +120,19 @@ def _expand(name: str, overrides) -> list[StudyRun]:
         return [StudyRun(*fields) for fields in map_runs(settings, tuple(base))]
     runs: list[StudyRun] = []
     if settings.get("cases"):
+        # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1 (one composition
+        # per point: the seed is the only field that changes).
+        seeds = _seeds(settings.get("seeds")) or [None]
         for case, case_overrides in settings["cases"].items():
             if not settings.get("axes"):
                 ov = (*base, *case_overrides)
-                runs.append(StudyRun(case, case, ov, to_run_config(_compose(ov))))
+                config = to_run_config(_compose(ov))
+                for seed in seeds:
+                    if seed is None:
+                        runs.append(StudyRun(case, case, ov, config))
+                    else:
+                        label, extra = f"{case}, seed = {seed}", (*ov, f"seed={seed}")
+                        runs.append(StudyRun(label, case, extra, config.replace(seed=seed)))
             for axis, spec in (settings.get("axes") or {}).items():
                 for level in spec["levels"]:
                     extra = [
@@ -133,9 +142,7 @@ def _expand(name: str, overrides) -> list[StudyRun]:
                     ov = (*base, *case_overrides, *extra)
                     config = to_run_config(_compose(ov))
                     label = f"{case}, {axis} = {level}"
-                    # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1 (one
-                    # composition per point: the seed is the only field that changes).
-                    for seed in _seeds(settings.get("seeds")) or [None]:
+                    for seed in seeds:
                         if seed is None:
                             runs.append(StudyRun(label, case, ov, config, axis, float(level)))
                             continue
