@@ -116,3 +116,13 @@ def test_seeds_replicate_cases_without_axes_too():
         copies = seeded[3 * i : 3 * i + 3]
         assert [c.config.seed for c in copies] == [0, 1, 2]
         assert all(c.config.replace(seed=run.config.seed) == run.config for c in copies)
+
+
+def test_every_point_is_the_config_its_overrides_compose_to():
+    """Levels and seeds are applied to one composition per case: each run's config is still
+    what Hydra composes from the run's own overrides."""
+    from aofstsm.app.compose import compose, to_run_config
+
+    runs = expand_study("robustness")
+    for run in runs[:: len(runs) // 9]:
+        assert run.config == to_run_config(compose(list(run.overrides))), run.label

@@ -120,13 +120,15 @@ def _expand(name: str, overrides) -> list[StudyRun]:
         return [StudyRun(*fields) for fields in map_runs(settings, tuple(base))]
     runs: list[StudyRun] = []
     if settings.get("cases"):
-        # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1 (one composition
-        # per point: the seed is the only field that changes).
+        # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1. One composition
+        # per case: an axis level and the seed are value overrides of the composed case (no
+        # group choice, no interpolation), which ``RunConfig.replace`` applies as Hydra would.
         seeds = _seeds(settings.get("seeds")) or [None]
         for case, case_overrides in settings["cases"].items():
+            ov = (*base, *case_overrides)
+            case_config = to_run_config(_compose(ov))
             if not settings.get("axes"):
-                ov = (*base, *case_overrides)
-                config = to_run_config(_compose(ov))
+                config = case_config
                 for seed in seeds:
                     if seed is None:
                         runs.append(StudyRun(case, case, ov, config))
@@ -135,12 +137,9 @@ def _expand(name: str, overrides) -> list[StudyRun]:
                         runs.append(StudyRun(label, case, extra, config.replace(seed=seed)))
             for axis, spec in (settings.get("axes") or {}).items():
                 for level in spec["levels"]:
-                    extra = [
-                        f"{k}={b * level!r}"
-                        for k, b in zip(spec["keys"], spec["base"], strict=True)
-                    ]
-                    ov = (*base, *case_overrides, *extra)
-                    config = to_run_config(_compose(ov))
+                    values = {k: b * level for k, b in zip(spec["keys"], spec["base"], strict=True)}
+                    ov = (*base, *case_overrides, *(f"{k}={v!r}" for k, v in values.items()))
+                    config = case_config.replace(**values)
                     label = f"{case}, {axis} = {level}"
                     for seed in seeds:
                         if seed is None:
