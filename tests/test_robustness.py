@@ -126,3 +126,13 @@ def test_every_point_is_the_config_its_overrides_compose_to():
     runs = expand_study("robustness")
     for run in runs[:: len(runs) // 9]:
         assert run.config == to_run_config(compose(list(run.overrides))), run.label
+
+
+def test_report_table_gives_each_level_its_mean_ci_and_lost_seeds():
+    rows = _rows("A", "aofstsm", "SF", 0.5, [1.0, 3.0, 99.0], ["ok", "ok", "diverged"])
+    rows += _rows("A", "aofstsm", "SF", 2.0, [4.0, 4.0, 4.0], ["ok"] * 3)
+    text = rb.markdown(pd.DataFrame(rows), metrics=("rmse_after_j1",))
+    line = next(x for x in text.splitlines() if x.startswith("| noise | A |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[2].startswith("0.5: 2 [") and cells[2].endswith("†1/3")
+    assert cells[3] == "2: 4 [4, 4]"  # equal values: a zero-width interval, nothing lost

@@ -77,18 +77,32 @@ def _g(v: float) -> str:
 
 
 def markdown(table: pd.DataFrame, metrics=("rmse_after_j1", "rmse_after_j2")) -> str:
-    """The report's robustness table: per axis and case, each level's mean [95 % CI] over the
-    seeds, and how many seeds diverged."""
+    """The report's robustness tables, one per metric: a row per axis and case (axis by axis,
+    so the cases at one axis sit together), a column per level, each cell ``level: mean
+    [95 % CI]`` over the seeds, with ``†k/n`` where k of its n seeds diverged."""
     s = summarise(table, metrics)
     if s.empty:
         return "(not run)\n"
-    head = ["axis", "case", "level", "n", "diverged", *metrics]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in s.itertuples(index=False):
-        r = r._asdict()
-        cells = [str(r["axis"]), str(r["case"]), f"{r['level']:g}", str(r["n"])]
-        cells.append(str(r["diverged"]))
-        for m in metrics:
-            cells.append(f"{_g(r[m])} [{_g(r[m + '_low'])}, {_g(r[m + '_high'])}]")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    # Axis by axis, cases in the study's order (categoricals keep the order of appearance).
+    s = s.assign(
+        _axis=pd.Categorical(s["axis"], list(dict.fromkeys(s["axis"]))),
+        _case=pd.Categorical(s["case"], list(dict.fromkeys(s["case"]))),
+    )
+    width = int(s.groupby(["axis", "case"], sort=False).size().max())
+    out = []
+    for m in metrics:
+        head = ["axis", "case", *(f"level {k + 1}" for k in range(width))]
+        out += [f"**{m}** [{'rad' if m.startswith('rmse') else 'N·m/s'}]\n"]
+        out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for (axis, case), rows in s.groupby(["_axis", "_case"], observed=True):
+            cells = []
+            for r in rows.sort_values("level").itertuples(index=False):
+                r = r._asdict()
+                lost = f" †{r['diverged']}/{r['n']}" if r["diverged"] else ""
+                cells.append(
+                    f"{r['level']:g}: {_g(r[m])} [{_g(r[m + '_low'])}, {_g(r[m + '_high'])}]" + lost
+                )
+            cells += [""] * (width - len(cells))
+            out.append("| " + " | ".join([str(axis), str(case), *cells]) + " |")
+        out.append("")
+    return "\n".join(out)

@@ -98,6 +98,10 @@ def _grid(c: pd.DataFrame, column: str, nx: int, ny: int) -> np.ndarray:
     return grid
 
 
+def _g(v: float) -> str:
+    return "—" if not np.isfinite(v) else f"{v:.3g}"
+
+
 def _tick(v) -> str:
     if isinstance(v, list):
         return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
@@ -192,11 +196,7 @@ def markdown(table: pd.DataFrame, maps: dict) -> str:
         out.append("| " + " | ".join(head) + " |")
         out.append("|" + "---|" * len(head))
         for j, y in enumerate(ys):
-            row = [
-                f"{div[j, i]:.2g} / "
-                + ("—" if not np.isfinite(rmse[j, i]) else f"{rmse[j, i]:.2g}")
-                for i in range(len(xs))
-            ]
+            row = [f"{div[j, i]:.2g} / {_g(rmse[j, i])}" for i in range(len(xs))]
             out.append("| " + " | ".join([_tick(y), *row]) + " |")
         out.append("")
     return "\n".join(out) + "\n"
