@@ -135,7 +135,7 @@ def stability_figure(table: pd.DataFrame, maps: dict, title: str):
                     LogNorm(finite.min(), finite.max()) if finite.size else Normalize(0, 1),
                     "viridis",
                     "median RMSE after the transient [rad]",
-                    "{:.2e}",
+                    "{:.1e}",  # two digits: the text fits its cell; the colour bar resolves more
                 ),
             )
             for col, (grid, norm, cmap, what, fmt) in enumerate(panels):
