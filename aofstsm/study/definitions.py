@@ -92,6 +92,18 @@ def _expand_study(name: str, overrides: tuple[str, ...], where: tuple) -> tuple[
     return tuple(_expand(name, overrides))
 
 
+def _seeds(value) -> list[int]:
+    """``study.seeds``: a count n (seeds 0 … n−1), a list of seeds, or nothing (no replicates)."""
+    if value is None:
+        return []
+    if isinstance(value, bool) or not isinstance(value, (int, list)):
+        raise ValueError(f"study.seeds = {value!r} is not allowed: a count n ≥ 1 or a list of ints")
+    seeds = list(range(value)) if isinstance(value, int) else value
+    if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise ValueError(f"study.seeds = {value!r} is not allowed: a count n ≥ 1 or a list of ints")
+    return seeds
+
+
 def _expand(name: str, overrides) -> list[StudyRun]:
     base = [f"experiment={name}", *overrides]
     cfg = _compose(base, with_hydra=True)
@@ -102,29 +114,47 @@ def _expand(name: str, overrides) -> list[StudyRun]:
         from aofstsm.study.compare import claim_runs
 
         return [StudyRun(*fields) for fields in claim_runs(name, settings, tuple(base))]
+    if settings.get("kind") == "stability":  # grids of cells (aofstsm.study.stability)
+        from aofstsm.study.stability import map_runs
+
+        return [StudyRun(*fields) for fields in map_runs(settings, tuple(base))]
     runs: list[StudyRun] = []
     if settings.get("cases"):
+        # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1. One composition
+        # per case: an axis level and the seed are value overrides of the composed case (no
+        # group choice, no interpolation), which ``RunConfig.replace`` applies as Hydra would.
+        seeds = _seeds(settings.get("seeds")) or [None]
         for case, case_overrides in settings["cases"].items():
+            ov = (*base, *case_overrides)
+            case_config = to_run_config(_compose(ov))
             if not settings.get("axes"):
-                ov = (*base, *case_overrides)
-                runs.append(StudyRun(case, case, ov, to_run_config(_compose(ov))))
+                config = case_config
+                for seed in seeds:
+                    if seed is None:
+                        runs.append(StudyRun(case, case, ov, config))
+                    else:
+                        label, extra = f"{case}, seed = {seed}", (*ov, f"seed={seed}")
+                        runs.append(StudyRun(label, case, extra, config.replace(seed=seed)))
             for axis, spec in (settings.get("axes") or {}).items():
                 for level in spec["levels"]:
-                    extra = [
-                        f"{k}={b * level!r}"
-                        for k, b in zip(spec["keys"], spec["base"], strict=True)
-                    ]
-                    ov = (*base, *case_overrides, *extra)
-                    runs.append(
-                        StudyRun(
-                            f"{case}, {axis} = {level}",
-                            case,
-                            ov,
-                            to_run_config(_compose(ov)),
-                            axis,
-                            float(level),
+                    values = {k: b * level for k, b in zip(spec["keys"], spec["base"], strict=True)}
+                    ov = (*base, *case_overrides, *(f"{k}={v!r}" for k, v in values.items()))
+                    config = case_config.replace(**values)
+                    label = f"{case}, {axis} = {level}"
+                    for seed in seeds:
+                        if seed is None:
+                            runs.append(StudyRun(label, case, ov, config, axis, float(level)))
+                            continue
+                        runs.append(
+                            StudyRun(
+                                f"{label}, seed = {seed}",
+                                case,
+                                (*ov, f"seed={seed}"),
+                                config.replace(seed=seed),
+                                axis,
+                                float(level),
+                            )
                         )
-                    )
         return runs
     params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) or {}
     keys = list(params)
