@@ -31,9 +31,11 @@ def _members(path: pathlib.Path) -> str:
             first = fh.readline()
         if first.startswith(HEADER):
             m = json.loads(first[len(HEADER) :])
+            # The plant's non-idealities are in the header only when on (codegen.source).
+            extras = "".join(f" +{x}" for x in ("friction", "payload", "pulse") if m.get(x))
             return (
                 f"controller={','.join(m['controller'])} observer={','.join(m['observer'])} "
-                f"trajectory={m['trajectory']} plant={m['plant']} memory={m['memory']}"
+                f"trajectory={m['trajectory']} plant={m['plant']} memory={m['memory']}{extras}"
             )
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
         pass
