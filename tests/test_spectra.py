@@ -59,3 +59,22 @@ def test_a_run_is_read_after_its_transient_at_the_records_rate():
     f, p = welch(tau, fs=1.0 / config.dt, nperseg=1024, detrend=False, axis=0)
     expected = p[f > 50.0].sum(axis=0) / p.sum(axis=0)
     np.testing.assert_allclose(torque_power_above(result, 50.0), expected, rtol=1e-12)
+
+
+def test_a_study_table_carries_the_fraction_where_a_run_kept_its_series():
+    from types import SimpleNamespace
+
+    from aofstsm.study.tables import metrics_table
+
+    kept = aofstsm.RunConfig().replace(T=2.0)
+    summary_only = kept.replace(output=aofstsm.OutputConfig(timeseries=False))
+    results = [aofstsm.simulate(kept), aofstsm.simulate(summary_only)]
+    runs = [
+        SimpleNamespace(config=c, overrides=(), label="x", case="", axis=None, level=None)
+        for c in (kept, summary_only)
+    ]
+    table = metrics_table("spectra", runs, results)
+    expected = torque_power_above(results[0], 50.0)
+    assert table.loc[0, "torque_power_above_j1"] == expected[0]
+    assert table.loc[0, "torque_power_above_j2"] == expected[1]
+    assert np.isnan(table.loc[1, ["torque_power_above_j1", "torque_power_above_j2"]]).all()

@@ -15,6 +15,9 @@ from scipy.signal import welch
 
 from aofstsm.config.tree import transient_of
 
+#: The default cutoff [Hz]: a decade above the paper's trajectory and its tracking
+#: bandwidth, and well below the 500 Hz Nyquist frequency of 1 ms records.
+CUTOFF = 50.0
 #: Samples per Welch segment (fewer when the record is shorter): 1 Hz resolution at 1 kHz.
 SEGMENT = 1024
 
@@ -58,7 +61,7 @@ def power_above(signal, sample_rate: float, cutoff: float, *, segment: int = SEG
     return float(fraction[0]) if one else fraction
 
 
-def torque_power_above(result, cutoff: float = 50.0, signal: str = "tau") -> np.ndarray:
+def torque_power_above(result, cutoff: float = CUTOFF, signal: str = "tau") -> np.ndarray:
     """:func:`power_above` of a run's recorded applied torque, per joint.
 
     ``result`` is an :class:`aofstsm.engine.result.Result` that kept its time series; samples

@@ -8,6 +8,7 @@ import pandas as pd
 
 from aofstsm import diagnostics
 from aofstsm.metrics import METRIC_NAMES
+from aofstsm.results.spectra import CUTOFF, torque_power_above
 from aofstsm.values import ConfigError
 
 #: Columns of a study's ``table.md``.
@@ -81,10 +82,22 @@ def sliding_margins(configs) -> list[tuple[float, ...] | None]:
     return out
 
 
+def _power_above(res) -> np.ndarray:
+    """:func:`torque_power_above` at :data:`CUTOFF`, NaN where the run cannot give it."""
+    n = res.metrics.shape[0]
+    if res.timeseries is None or res.t is None or len(res.t) < 2:
+        return np.full(n, np.nan)
+    if 0.5 / float(res.t[1] - res.t[0]) <= CUTOFF:  # the records' Nyquist frequency
+        return np.full(n, np.nan)
+    return torque_power_above(res, CUTOFF)
+
+
 def metrics_table(name: str, runs, results) -> pd.DataFrame:
     """One row per run: study, label, case, axis/level, status, the docs/model.md §8 metrics and
     ``sliding_margin_j*`` (the fraction of the run where the sliding condition fails, §6; NaN for
-    controllers that are not super-twisting)."""
+    controllers that are not super-twisting) and ``torque_power_above_j*`` (the fraction of the
+    applied torque's power above 50 Hz after the transient, §8; NaN for a run that kept no time
+    series, or whose records are too sparse to resolve 50 Hz)."""
     rows = []
     margins = sliding_margins([run.config for run in runs])
     for run, res, margin in zip(runs, results, margins, strict=True):
@@ -114,5 +127,7 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
             for m in ("rmse_after", "convergence_time", "chattering"):
                 row[f"{m}_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index(m)])
             row[f"sliding_margin_j{j + 1}"] = np.nan if margin is None else margin[j]
+        for j, fraction in enumerate(_power_above(res)):
+            row[f"torque_power_above_j{j + 1}"] = fraction
         rows.append(row)
     return pd.DataFrame(rows)
