@@ -9,10 +9,13 @@
 # the figure draws the mean with its 95 % bootstrap CI over the seeds (aofstsm.study.robustness).
 #
 # Each controller runs at the printed gains (Table 2) and at the gains tuned for its case under
-# the paper's noise, fixed here from experiments/results/tuned_comparison/tuned.parquet (rows
-# aofstsm_SF_paper, aofstsm_OF_paper, fonftsm_SF_paper, column `params`; `aofstsm
-# experiment=tuned_comparison` reproduces them). FONFTSM (OF) is left out: it diverges at the
-# printed gains and at its tuned ones (the same table's status column).
+# the paper's noise, fixed here from the tuned comparison committed at 9e926aa (`git show
+# 9e926aa:experiments/results/tuned_comparison/tuned.parquet`, rows aofstsm_SF_paper,
+# aofstsm_OF_paper, fonftsm_SF_paper, column `params`). That comparison tuned the gains without
+# an actuator limit, as these runs have none; today's tuned comparison tunes under the arm's
+# torque limit (actuator=limited), for which these runs would need that limit too. FONFTSM (OF)
+# is left out: it diverges at the printed gains and at its tuned ones (the same table's status
+# column).
 # T = 5 s: the transient is 1 s (metrics.transient), and 4 s of tracking settle the metrics;
 # 1680 runs at 10 s would double the study's share of `aofstsm experiment=paper`.
 T: 5.0
