@@ -26,6 +26,7 @@ from aofstsm.config.tree import (
     validate,
 )
 from aofstsm.engine import checks as _arm_checks  # noqa: F401 - registers M(q0) validation
+from aofstsm.engine import result as _result
 from aofstsm.engine.plant_api import coriolis_times_qdot, gravity, mass_matrix
 from aofstsm.engine.result import BatchResult, Result
 from aofstsm.engine.run import ensure_compiled, simulate, simulate_batch
@@ -33,6 +34,17 @@ from aofstsm.fractional import gl_operator, gl_weights, window_truncation_error
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.observers import differentiate
 from aofstsm.trajectories import desired_trajectory
+
+
+def _to_frame(results, kind):
+    # Result.to_pandas() before the results floor was imported: import it (pandas with it) now;
+    # importing it registers its own builder in place of this one.
+    from aofstsm.results import frames
+
+    return frames.to_frame(results, kind)
+
+
+_result.register_frames(_to_frame)
 
 
 def __getattr__(name):

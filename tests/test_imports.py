@@ -148,9 +148,9 @@ FLOORS = {
     **dict.fromkeys(("app", "study", "cli", "__main__", "dataset"), 6),
 }
 
-#: Imports that point up on purpose, each deferred to the one method that needs it:
-#: ``Result.to_pandas()`` is the result object's table view, built by the results floor.
-UPWARD_ALLOWED = {("aofstsm.engine.result", "aofstsm.results.frames")}
+#: Imports that point up on purpose: none (``Result.to_pandas()``'s builder is registered by the
+#: results floor, not imported by the engine).
+UPWARD_ALLOWED: set[tuple[str, str]] = set()
 
 
 def _floor(module: str) -> int:
@@ -220,3 +220,21 @@ def test_no_test_module_imports_another():
                 names = [node.module]
             offenders += [(path.name, n) for n in names if n.split(".")[0].startswith("test_")]
     assert offenders == []
+
+
+def test_result_to_pandas_works_before_the_results_floor_is_imported():
+    # The engine imports nothing above it: Result.to_pandas() is built by the builder that
+    # aofstsm/__init__.py registers, which imports the results floor (and pandas) only then.
+    code = (
+        "import sys, numpy as np\n"
+        "import aofstsm\n"
+        "from aofstsm.engine.result import Result\n"
+        "c = aofstsm.RunConfig()\n"
+        "r = Result(c, 'ok', 1.0, np.full((c.n_joints, len(aofstsm.METRIC_NAMES)), 0.5))\n"
+        "before = [m for m in ('pandas', 'aofstsm.results.frames') if m in sys.modules]\n"
+        "frame = r.to_pandas()\n"
+        "print(before, len(frame), frame['status'][0], frame['rmse_after'][0])\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["[]", "1", "ok", "0.5"]

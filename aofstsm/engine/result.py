@@ -1,7 +1,9 @@
 """Result objects: plain arrays for one run and for a batch.
 
-Conversion to pandas lives in :mod:`aofstsm.results.frames` (imported only when asked for), so the
-engine never imports pandas.
+Conversion to pandas lives on the results floor (:mod:`aofstsm.results.frames`), which registers
+its builder here with :func:`register_frames`; the package's face (``aofstsm/__init__.py``)
+registers one that imports it when first asked for. The engine thus never imports pandas, nor
+anything above its floor.
 """
 
 from __future__ import annotations
@@ -14,6 +16,23 @@ import numpy as np
 from aofstsm import metrics as met
 from aofstsm.config.tree import RunConfig
 from aofstsm.kernels.layout import SIGNAL_NAMES
+
+#: Builds a pandas frame from result objects, ``(results, kind) -> DataFrame``: registered by the
+#: results floor (:func:`register_frames`).
+_to_frame = None
+
+
+def register_frames(to_frame) -> None:
+    """Install the builder of :meth:`Result.to_pandas` and :meth:`BatchResult.to_pandas`
+    (``to_frame(results, kind)``, :func:`aofstsm.results.frames.to_frame`)."""
+    global _to_frame
+    _to_frame = to_frame
+
+
+def _frame(results, kind: str):
+    if _to_frame is None:  # only if aofstsm/__init__.py did not run, which Python never skips
+        raise RuntimeError("no frame builder registered: import aofstsm.results.frames")
+    return _to_frame(results, kind)
 
 
 @dataclass
@@ -100,9 +119,7 @@ class Result:
 
     def to_pandas(self, kind: str = "summary"):
         """DataFrame of the summary row (``kind="summary"``) or the time series (long format)."""
-        from aofstsm.results import frames
-
-        return frames.to_frame([self], kind)
+        return _frame([self], kind)
 
 
 @dataclass
@@ -122,6 +139,4 @@ class BatchResult:
 
     def to_pandas(self, kind: str = "summary"):
         """DataFrame with one row per run (``"summary"``) or the long time series."""
-        from aofstsm.results import frames
-
-        return frames.to_frame(self.results, kind)
+        return _frame(self.results, kind)

@@ -1,8 +1,8 @@
 """The one place that builds pandas frames from result objects (summary rows, long time series).
 
-:mod:`aofstsm.engine.result` (``Result.to_pandas``) and :mod:`aofstsm.results.read` (which also
-reads the Parquet dataset) both use it; it needs the result objects only as values, so it does not
-import :mod:`aofstsm.engine.result` and no import cycle ties the three together.
+:mod:`aofstsm.engine.result` (``Result.to_pandas``, through the builder this module registers
+there: the engine imports nothing of the results floor) and :mod:`aofstsm.results.read` (which
+also reads the Parquet dataset) both use it.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from aofstsm import family
+from aofstsm.engine import result as _result
 from aofstsm.kernels.layout import SIGNAL_NAMES
 from aofstsm.results import store as dataset
 
@@ -64,3 +65,6 @@ def to_frame(results: Sequence[Result], kind: str = "summary") -> pd.DataFrame:
             return pd.DataFrame(columns=["run_id", "t", "joint", *SIGNAL_NAMES])
         return pd.concat(frames, ignore_index=True)
     raise ValueError(f"kind = {kind!r} is not allowed: 'summary' or 'timeseries'")
+
+
+_result.register_frames(to_frame)
