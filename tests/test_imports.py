@@ -120,6 +120,7 @@ FLOORS = {
     **dict.fromkeys(
         (
             "_jit",
+            "_lazy",
             "_version",
             "values",
             "family",
@@ -238,3 +239,31 @@ def test_result_to_pandas_works_before_the_results_floor_is_imported():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["[]", "1", "ok", "0.5"]
+
+
+@pytest.mark.parametrize(
+    ("package", "target", "name"),
+    [
+        ("aofstsm.sweep", "aofstsm.sweep.runner", "run_sweep"),
+        ("aofstsm.tuning", "aofstsm.tuning.search", "tune"),
+        ("aofstsm.plotting", "aofstsm.plotting.draw", "save_figure"),
+    ],
+)
+def test_a_package_forwards_its_names_to_one_submodule_when_asked(package, target, name):
+    code = (
+        "import importlib, sys\n"
+        f"pkg = importlib.import_module({package!r})\n"
+        f"print({target!r} in sys.modules)\n"
+        f"print(getattr(pkg, {name!r}) is getattr(sys.modules[{target!r}], {name!r}))\n"
+        "try:\n"
+        "    pkg.no_such_name\n"
+        "except AttributeError as err:\n"
+        "    print(err)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [
+        "False",
+        "True",
+        f"module {package!r} has no attribute 'no_such_name'",
+    ]
