@@ -104,3 +104,31 @@ def test_a_kernel_is_announced_once_per_process(monkeypatch):
     startup.announce_compile(lines.append, configs=configs)  # the next part: already said
     startup.announce_compile(lines.append, RunConfig().replace(**{"controller.kind": "sta"}))
     assert len(lines) == 2 and all("new member set" in line for line in lines)
+
+
+def test_the_plugin_has_one_module_per_part_and_hydra_finds_each_there():
+    from hydra.core.config_store import ConfigStore
+    from hydra.core.plugins import Plugins
+    from hydra.plugins.launcher import Launcher
+    from hydra.plugins.sweeper import Sweeper
+
+    def names(kind):
+        return {f"{c.__module__}.{c.__name__}" for c in Plugins.instance().discover(kind)}
+
+    assert "hydra_plugins.aofstsm_batch.launcher.BatchLauncher" in names(Launcher)
+    assert "hydra_plugins.aofstsm_batch.sweeper.BatchSweeper" in names(Sweeper)
+    store = ConfigStore.instance()
+    for group, target in [
+        ("hydra/launcher", "hydra_plugins.aofstsm_batch.launcher.BatchLauncher"),
+        ("hydra/sweeper", "hydra_plugins.aofstsm_batch.sweeper.BatchSweeper"),
+    ]:
+        assert store.load(f"{group}/batch.yaml").node._target_ == target
+    # After Hydra's scan (which executes each module again in place), the sweeper still knows
+    # the launcher Hydra instantiates as the batch launcher.
+    import importlib
+
+    from hydra_plugins.aofstsm_batch import sweeper
+
+    launcher = importlib.import_module("hydra_plugins.aofstsm_batch.launcher").BatchLauncher()
+    assert sweeper._batch_launcher(launcher)
+    assert not sweeper._batch_launcher(object())

@@ -188,7 +188,9 @@ def test_no_import_points_up():
         "aofstsm.engine.result",
         "aofstsm.results.read",
         "aofstsm.results.frames",
-        "hydra_plugins.aofstsm_batch.batch_launcher",
+        "hydra_plugins.aofstsm_batch.composer",
+        "hydra_plugins.aofstsm_batch.launcher",
+        "hydra_plugins.aofstsm_batch.sweeper",
     ],
 )
 def test_module_imports_alone(module):

@@ -38,7 +38,8 @@ def test_wheel_ships_every_config_file_and_the_launcher_plugin(wheel):
     conf = {p.relative_to(ROOT / "conf").as_posix() for p in (ROOT / "conf").rglob("*.yaml")}
     assert len(conf) > 30
     assert {f"aofstsm/conf/{c}" for c in conf} <= names
-    assert "hydra_plugins/aofstsm_batch/batch_launcher.py" in names
+    for module in ("composer", "launcher", "sweeper", "optuna_trials"):
+        assert f"hydra_plugins/aofstsm_batch/{module}.py" in names
     meta = zipfile.ZipFile(wheel).read(f"aofstsm-{aofstsm.__version__}.dist-info/METADATA")
     assert b"License-Expression: MIT" in meta and b"pyarrow>=14.0.1" in meta
 

@@ -469,7 +469,7 @@ def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
 def test_float_override_fast_path_is_what_hydras_parser_makes(line):
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from hydra_plugins.aofstsm_batch.batch_launcher import float_override
+    from hydra_plugins.aofstsm_batch.composer import float_override
 
     fast = float_override(line)
     if fast is not None:

@@ -1,1 +1,4 @@
-"""aofstsm's Hydra plugins: the batch launcher and sweeper (``batch_launcher.py``)."""
+"""aofstsm's Hydra plugins, one thing per module: the sweeper ``batch`` (``sweeper.py``: the
+grid, streamed in batches), the launcher ``batch`` (``launcher.py``: a batch of jobs to kernel
+calls and rows), the job composer they share (``composer.py``: Hydra's composition, done once per
+group choice) and the Optuna sweeper ``aofstsm_optuna`` (``optuna_trials.py``)."""

@@ -12,7 +12,7 @@ Exactly ``hydra/sweeper=optuna`` (hydra-optuna-sweeper, the ``[tune]`` extra) wi
   ``<sweep dir>/pareto.parquet`` (every run, with a ``pareto`` flag) and ``pareto.png``.
 
 Without hydra-optuna-sweeper installed this module registers nothing. NOTE: no ``from __future__
-import annotations`` (Hydra's plugin scan; see batch_launcher.py).
+import annotations`` (Hydra's plugin scan; see composer.py).
 """
 
 import logging

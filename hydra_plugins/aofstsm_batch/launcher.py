@@ -1,70 +1,36 @@
-"""Hydra launcher ``batch`` and sweeper ``batch`` for aofstsm.
+"""Hydra launcher ``batch`` for aofstsm.
 
 ``hydra/launcher=batch`` receives Hydra's batch of job overrides, composes and validates every
-job, and hands them to :func:`aofstsm.sweep.runner.run_sweep`, which runs the jobs that share a
-structure as chunks of one kernel call each (in this process, or on Ray with
-``hydra.launcher.executor=ray``) and writes one Parquet dataset at the sweep directory. Jobs
-that fail composition or validation are reported (status ``invalid``) and do not stop the
-others; they come back as FAILED JobReturns, so the sweep still exits non-zero.
-
-Composing a job through Hydra costs tens of milliseconds, more than a short run. Jobs whose
-overrides differ only in config values (not in config-group choices or ``hydra.*``) are
-therefore composed once per group choice and get their values applied with Hydra's own override
-code (``ConfigLoaderImpl._apply_overrides_to_config``): the same result, a hundredth of the cost.
-A job whose config refers to Hydra's runtime (``${hydra:...}``) is composed in full.
-
-``hydra/sweeper=batch`` is Hydra's basic sweeper (same grammar, ``hydra.sweeper.params``,
-``max_batch_size``) that leaves validating each job's composition to the batch launcher instead
-of composing every job a second time up front; with any other launcher it behaves exactly like
-the basic sweeper.
+job (:class:`hydra_plugins.aofstsm_batch.composer.Composer`), and hands them to
+:func:`aofstsm.sweep.runner.run_sweep`, which runs the jobs that share a structure as chunks of
+one kernel call each (in this process, or on Ray with ``hydra.launcher.executor=ray``) and writes
+one Parquet dataset at the sweep directory. Jobs that fail composition or validation are
+reported (status ``invalid``) and do not stop the others; they come back as FAILED JobReturns,
+so the sweep still exits non-zero. Under the batch sweeper
+(:mod:`hydra_plugins.aofstsm_batch.sweeper`) the launcher is called once per batch of the grid
+and keeps the directory's state (:meth:`BatchLauncher.open` to :meth:`BatchLauncher.finish`)
+across them.
 
 Heavy imports (numba, pyarrow, the engine) happen inside :meth:`BatchLauncher.launch`: Hydra
 imports every plugin module of the environment at start-up. NOTE: no ``from __future__ import
-annotations`` here: Hydra's plugin scan executes this module outside ``sys.modules``, where
-dataclasses cannot resolve string annotations.
+annotations`` here (see :mod:`hydra_plugins.aofstsm_batch.composer`).
 """
 
-import copy
 import json
 import logging
-import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
 from hydra.plugins.launcher import Launcher
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from hydra_plugins.aofstsm_batch.composer import Composer, one_line, task_part
+
 log = logging.getLogger(__name__)
-
-_HYDRA_INTERPOLATION = re.compile(r"\$\{[^}]*hydra")
-#: ``key=<float literal>`` as a tuning sweeper writes it (``controller.k1=12.16``, ``x=1e-05``).
-_FLOAT_OVERRIDE = re.compile(
-    r"^([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)=([+-]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)$"
-)
-
-
-def float_override(line: str, config_loader=None):
-    """The Override Hydra's parser makes of ``key=<float literal>`` (a literal with a point or
-    an exponent), built directly — the grammar costs ~2 ms a line, and every trial of a tuning
-    sweeper brings new ones; None for any other line."""
-    from hydra.core.override_parser.types import Override, OverrideType, ValueType
-
-    m = _FLOAT_OVERRIDE.match(line)
-    if m is None or not any(c in m[2] for c in ".eE"):
-        return None
-    return Override(
-        type=OverrideType.CHANGE,
-        key_or_group=m[1],
-        value_type=ValueType.ELEMENT,
-        _value=float(m[2]),
-        input_line=line,
-        config_loader=config_loader,
-    )
 
 
 @dataclass
@@ -81,7 +47,7 @@ class RayConf:
 
 @dataclass
 class BatchLauncherConf:
-    _target_: str = "hydra_plugins.aofstsm_batch.batch_launcher.BatchLauncher"
+    _target_: str = "hydra_plugins.aofstsm_batch.launcher.BatchLauncher"
     #: "local" (this process, all Numba threads) or "ray".
     executor: str = "local"
     #: Runs per kernel call; null: automatic (sized to threads and memory).
@@ -97,16 +63,8 @@ class BatchLauncherConf:
     ray: RayConf = field(default_factory=RayConf)
 
 
-@dataclass
-class BatchSweeperConf(BasicSweeperConf):
-    _target_: str = "hydra_plugins.aofstsm_batch.batch_launcher.BatchSweeper"
-
-
 ConfigStore.instance().store(
     group="hydra/launcher", name="batch", node=BatchLauncherConf, provider="aofstsm"
-)
-ConfigStore.instance().store(
-    group="hydra/sweeper", name="batch", node=BatchSweeperConf, provider="aofstsm"
 )
 
 
@@ -130,7 +88,7 @@ class InvalidJob(ValueError):
     or one that failed to run (its row: status failed)."""
 
 
-def _cannot_write(path, err: OSError):
+def cannot_write(path, err: OSError):
     """One line naming the path and the cause, exit status 1 (no traceback)."""
     import errno
 
@@ -146,7 +104,7 @@ def _cannot_write(path, err: OSError):
     sys.exit(1)
 
 
-def _save_yaml(config, path: Path) -> None:
+def save_yaml(config, path: Path) -> None:
     """``OmegaConf.save`` made atomic and link-safe (:func:`aofstsm.results.store.write_text`):
     no half file, and a planted link is replaced, never written through."""
     from aofstsm.results import store as dataset
@@ -166,304 +124,6 @@ class _KeepOpen:
 
     def close(self) -> None:
         pass
-
-
-#: Significant digits of a float from ``range()`` (``range(0.1, 0.5, 0.1)`` makes
-#: 0.30000000000000004 by repeated addition): the value is rounded to them before it becomes a
-#: job's override, so that it is the same run (the same run id) as the literal ``0.3``.
-RANGE_DIGITS = 12
-
-
-def sweep_strings(override) -> list:
-    """The values of a discrete sweep override as strings; those of a float ``range()`` are
-    rounded to :data:`RANGE_DIGITS` significant digits."""
-    from hydra.core.override_parser.types import RangeSweep
-
-    values = list(override.sweep_string_iterator())
-    sweep = override.value()
-    if isinstance(sweep, RangeSweep) and any(
-        isinstance(v, float) for v in (sweep.start, sweep.stop, sweep.step)
-    ):
-        values = [repr(float(f"{float(v):.{RANGE_DIGITS}g}")) for v in values]
-    return values
-
-
-#: Jobs per launcher call when ``hydra.sweeper.max_batch_size`` is not set: the grid streams
-#: through the batch launcher in batches, so memory does not grow with the grid.
-DEFAULT_BATCH = 5000
-
-
-class BatchSweeper(BasicSweeper):
-    """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher and
-    the grid is streamed: its combinations are generated lazily, ``max_batch_size`` (default
-    ``DEFAULT_BATCH``) at a time, and no JobReturn is kept after its batch, so a 10^6-job grid
-    runs in the memory of one batch."""
-
-    def sweep(self, arguments):
-        from aofstsm.config.tree import ConfigError
-
-        try:
-            if isinstance(getattr(self, "launcher", None), BatchLauncher):
-                return self._stream(arguments)
-            return super().sweep(arguments)
-        except (InvalidJob, ConfigError) as err:  # ConfigError: a job under the basic launcher
-            # The launcher has run and written every valid job and logged each invalid one;
-            # end with a short message and a non-zero status instead of a Hydra traceback.
-            print(f"aofstsm: jobs refused or failed in the sweep; first: {err}", file=sys.stderr)
-            sys.exit(1)
-
-    def _stream(self, arguments):
-        import itertools
-
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        params_conf = self._parse_config()
-        params_conf.extend(arguments)
-        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
-        overrides = parser.parse_overrides(params_conf)
-        lists = self.split_arguments_lists(overrides)
-        sweep_dir = Path(self.config.hydra.sweep.dir)
-        size = self.max_batch_size or DEFAULT_BATCH
-        combos = itertools.product(*lists)
-        total = 1
-        for values in lists:
-            total *= len(values)
-        self.launcher.expected_jobs = total
-        from aofstsm.engine import stop
-
-        # SIGINT/SIGTERM are stop requests for the whole sweep, not only inside a kernel call:
-        # one that comes while a batch is composed or written stops the next kernel call at
-        # once, so every stop ends with the kept rows and the resume command.
-        with stop.signals():
-            # The directory's identity and lock first: a refused launch touches nothing.
-            self.launcher.open(sweep_dir)
-            try:
-                _save_yaml(self.config, sweep_dir / "multirun.yaml")
-            except OSError as err:
-                self.launcher.finish()
-                _cannot_write(sweep_dir / "multirun.yaml", err)
-            first_error = None
-            initial_job_idx = 0
-            try:
-                while stop.requested() is None:
-                    batch = [list(x) for x in itertools.islice(combos, size)]
-                    if not batch:
-                        break
-                    results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
-                    for r in results:
-                        if r.status == JobStatus.FAILED and first_error is None:
-                            first_error = r._return_value
-                    initial_job_idx += len(batch)
-                    del results, batch
-                signum = stop.requested()
-                if signum is not None:  # after the last kernel call: the same line
-                    self.launcher.stopped(sweep_dir, signum)
-            finally:
-                self.launcher.finish()
-        if first_error is not None:
-            raise first_error
-        return []
-
-    @staticmethod
-    def split_arguments_lists(overrides):
-        """Per swept key, the list of its ``key=value`` strings (the basic sweeper's lists,
-        before their product)."""
-        from collections import OrderedDict
-
-        final = OrderedDict()
-        for override in overrides:
-            key = override.get_key_element()
-            if override.is_sweep_override():
-                if not override.is_discrete_sweep():
-                    from hydra.errors import HydraException
-
-                    raise HydraException(
-                        f"BatchSweeper does not support sweep type : {override.value_type.name}"
-                    )
-                final[key] = [f"{key}={val}" for val in sweep_strings(override)]
-            else:
-                final[key] = [f"{key}={override.get_value_element_as_str()}"]
-        return list(final.values())
-
-    @staticmethod
-    def split_arguments(overrides, max_batch_size):
-        """Hydra's basic sweeper's batches (any launcher), float ``range()`` values rounded
-        (:func:`sweep_strings`)."""
-        import itertools
-
-        lists = BatchSweeper.split_arguments_lists(overrides)
-        jobs = [list(x) for x in itertools.product(*lists)]
-        if max_batch_size is None:
-            return [jobs]
-        return [jobs[i : i + max_batch_size] for i in range(0, len(jobs), max_batch_size)]
-
-    def validate_batch_is_legal(self, batch) -> None:
-        if isinstance(getattr(self, "launcher", None), BatchLauncher):
-            return
-        super().validate_batch_is_legal(batch)
-
-
-def _task_part(config: DictConfig) -> DictConfig:
-    """The config without its ``hydra`` node, keeping node types and the struct flag (as
-    Hydra's ``run_job`` does; ``masked_copy`` would drop the types of top-level values)."""
-    task = copy.deepcopy(config)
-    with open_dict(task):
-        del task["hydra"]
-    return task
-
-
-def _one_line(err: BaseException) -> str:
-    """An exception and its cause on one line (OmegaConf's cause names the full key)."""
-    text = f"{type(err).__name__}: {err}"
-    if err.__cause__ is not None and str(err.__cause__) not in text:
-        text += f": {err.__cause__}"
-    return " ".join(line.strip() for line in text.splitlines() if line.strip())
-
-
-class _Composer:
-    """Composes jobs exactly as Hydra does, sharing the work between jobs.
-
-    Three paths, cheapest first:
-
-    - *values*: the job's value overrides are plain ``key=value`` changes on a base without
-      interpolations. Each distinct override is applied once, with Hydra's own code, to a copy
-      of the base (type checks, struct checks and conversions included: ``T=1`` becomes 1.0,
-      ``controller.beta=abc`` fails); a job is then its base's plain dict with those values set.
-    - *copy*: other value overrides (``+key``, ``++key``, ``~key``, dicts): a copy of the base
-      with the job's overrides applied by Hydra's code.
-    - *full*: an override whose value is an interpolation (``seed=${hydra:job.num}``), or a base
-      that refers to Hydra's runtime: Hydra's ``load_sweep_config`` for this job alone.
-
-    The base of a job is composed once per distinct set of structural overrides (group choices
-    and ``hydra.*``), with ``load_sweep_config``.
-    """
-
-    def __init__(self, hydra_context, master: DictConfig):
-        from hydra._internal.config_loader_impl import ConfigLoaderImpl
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-        from hydra.core.override_parser.types import OverrideType
-
-        self.loader = hydra_context.config_loader
-        self.master = master
-        self.apply = ConfigLoaderImpl._apply_overrides_to_config
-        self.parser = OverridesParser.create(config_loader=self.loader)
-        self.change = OverrideType.CHANGE
-        self.bases: dict[tuple, tuple] = {}
-        self._parsed: dict[str, tuple] = {}
-        self._effects: dict[tuple, tuple] = {}
-        self._scratch: dict[tuple, DictConfig] = {}
-
-    def _parse(self, line: str):
-        """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
-        hit = self._parsed.get(line)
-        if hit is None:
-            o = float_override(line, self.loader)
-            if o is None:
-                (o,) = self.parser.parse_overrides([line])
-            structural = (
-                o.is_hydra_override()
-                or o.package is not None
-                or self.loader.repository.group_exists(o.key_or_group)
-            )
-            interpolated = _has_interpolation(o.value())
-            simple = o.type == self.change and not isinstance(o.value(), dict)
-            hit = self._parsed[line] = (o, structural, simple, interpolated)
-        return hit
-
-    def _base(self, structural: tuple):
-        base = self.bases.get(structural)
-        if base is None:
-            config = self.loader.load_sweep_config(self.master, list(structural))
-            task = _task_part(config)
-            hydra_cfg = OmegaConf.masked_copy(config, ["hydra"])
-            text = OmegaConf.to_yaml(task, resolve=False)
-            slow = bool(_HYDRA_INTERPOLATION.search(text))
-            plain = None if "${" in text else OmegaConf.to_container(task, resolve=False)
-            base = self.bases[structural] = (task, hydra_cfg, slow, plain)
-        return base
-
-    def _effect(self, structural: tuple, task: DictConfig, o):
-        """The value one simple override leaves at its key (or the error it raises)."""
-        key = (structural, o.input_line)
-        hit = self._effects.get(key)
-        if hit is None:
-            # A tuning sweeper's overrides are all distinct (key=<float>): a scalar key is set
-            # on one scratch copy per base and set back, instead of a deep copy each.
-            scratch = self._scratch.get(structural)
-            if scratch is None:
-                scratch = self._scratch[structural] = copy.deepcopy(task)
-            old = OmegaConf.select(scratch, o.key_or_group, default=None)
-            scalar = old is not None and not OmegaConf.is_config(old)
-            try:
-                job = scratch if scalar else copy.deepcopy(task)
-                self.apply([o], job)
-                node = OmegaConf.select(job, o.key_or_group)
-                if OmegaConf.is_config(node):
-                    node = OmegaConf.to_container(node, resolve=False)
-                hit = (node, None)
-            except Exception as err:
-                hit = (None, err)
-            finally:
-                if scalar:
-                    OmegaConf.update(scratch, o.key_or_group, old, merge=False)
-            self._effects[key] = hit
-        if hit[1] is not None:
-            raise hit[1]
-        return copy.deepcopy(hit[0])
-
-    def full(self, overrides, num):
-        """The job's full config through Hydra (sets the job number like the basic launcher)."""
-        from hydra.core.hydra_config import HydraConfig
-
-        config = self.loader.load_sweep_config(self.master, list(overrides))
-        with open_dict(config):
-            config.hydra.job.id = num
-            config.hydra.job.num = num
-        HydraConfig.instance().set_config(config)
-        return config
-
-    def compose(self, overrides, num):
-        """``(task config or None, resolved plain dict, hydra config)`` of one job.
-
-        The task config (a DictConfig) is None on the *values* path; the launcher makes it
-        from the plain dict when it is needed.
-        """
-        parsed = [self._parse(line) for line in overrides]
-        structural = tuple(p[0].input_line for p in parsed if p[1])
-        values = [(p[0], p[2]) for p in parsed if not p[1]]
-        task, hydra_cfg, slow, plain = self._base(structural)
-        if slow or any(p[3] for p in parsed):
-            config = self.full(overrides, num)
-            job = _task_part(config)
-            data = OmegaConf.to_container(job, resolve=True)
-            return job, data, OmegaConf.masked_copy(config, ["hydra"])
-        keys = [o.key_or_group for o, _ in values]
-        nested = any(a != b and b.startswith(a + ".") for a in keys for b in keys)
-        if plain is not None and not nested and all(simple for _, simple in values):
-            data = copy.deepcopy(plain)
-            for o, _ in values:
-                _set(data, o.key_or_group, self._effect(structural, task, o))
-            return None, data, hydra_cfg
-        job = copy.deepcopy(task)
-        self.apply([o for o, _ in values], job)
-        return job, OmegaConf.to_container(job, resolve=True), hydra_cfg
-
-
-def _has_interpolation(value) -> bool:
-    if isinstance(value, str):
-        return "${" in value
-    if isinstance(value, dict):
-        return any(_has_interpolation(v) for v in value.values())
-    if isinstance(value, (list, tuple)):
-        return any(_has_interpolation(v) for v in value)
-    return False
-
-
-def _set(data: dict, dotted: str, value) -> None:
-    *heads, last = dotted.split(".")
-    for head in heads:
-        data = data[head]
-    data[last] = value
 
 
 class BatchLauncher(Launcher):
@@ -513,9 +173,9 @@ class BatchLauncher(Launcher):
         if subdir is not None:
             out = sweep_dir / str(subdir)
             out.mkdir(parents=True, exist_ok=True)
-            _save_yaml(text, out / "config.yaml")
-            _save_yaml(OmegaConf.masked_copy(master, ["hydra"]), out / "hydra.yaml")
-            _save_yaml(master.hydra.overrides.task, out / "overrides.yaml")
+            save_yaml(text, out / "config.yaml")
+            save_yaml(OmegaConf.masked_copy(master, ["hydra"]), out / "hydra.yaml")
+            save_yaml(master.hydra.overrides.task, out / "overrides.yaml")
         return text
 
     def _write_job_dir(self, composer, job, num) -> str:
@@ -584,7 +244,7 @@ class BatchLauncher(Launcher):
         ]
         params = self.config.hydra.sweeper.get("params") or {}
         swept += [str(k) for k in params]
-        data = OmegaConf.to_container(_task_part(self.config), resolve=False)
+        data = OmegaConf.to_container(task_part(self.config), resolve=False)
         return dataset.fixed_config(data, swept)
 
     def open(self, sweep_dir: Path, n_jobs: int | None = None) -> None:
@@ -602,7 +262,7 @@ class BatchLauncher(Launcher):
         try:
             sweep_dir.mkdir(parents=True, exist_ok=True)
         except OSError as err:
-            _cannot_write(sweep_dir, err)
+            cannot_write(sweep_dir, err)
         task_overrides = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
         try:
             self._state = SweepState(
@@ -693,7 +353,7 @@ class BatchLauncher(Launcher):
             config_text = self._write_sweep_provenance(sweep_dir)
         except OSError as err:
             self.finish()
-            _cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
+            cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
         log.info(
             f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
         )
@@ -701,7 +361,7 @@ class BatchLauncher(Launcher):
         from hydra.core.hydra_config import HydraConfig
 
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
-        composer = _Composer(self.hydra_context, self.config)
+        composer = Composer(self.hydra_context, self.config)
         jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
         for idx, overrides in enumerate(job_overrides):
             num = initial_job_idx + idx
@@ -725,7 +385,7 @@ class BatchLauncher(Launcher):
                     job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
                     objective = from_app_or_default(data.get("objective"))
             except Exception as err:  # composition: unknown key, wrong type, bad override
-                job = Job(num, shown, error=_one_line(err))
+                job = Job(num, shown, error=one_line(err))
                 objective = from_app_or_default(None)
             if task_cfg is None and job.error is None:
                 task_cfg = data  # made a DictConfig only if someone reads JobReturn.cfg
