@@ -71,7 +71,15 @@ def run_job(
     from aofstsm.results import store as dataset
 
     rid = dataset.run_id(config)
-    if root is not None and resume and rid in dataset.written_run_ids(root, code_of(config)):
+    # From this process's index of the directory (each part read once over a sweep of
+    # basic-launcher jobs); a run whose time series are gone runs again when they are asked for.
+    if (
+        root is not None
+        and resume
+        and dataset.job_finished(
+            root, rid, code_of(config), series=config.output.timeseries, by_number=by_number
+        )
+    ):
         out(f"run {rid} is already in {root}/summary (resume): not simulated again")
         return None
     announce_compile(out, config)
@@ -151,6 +159,8 @@ def _hydra_main(cfg: DictConfig):
     from aofstsm.results import store as dataset
 
     multirun, root, job, overrides = _job_context()
+    if multirun:
+        _claim_grid(root, cfg)
     data = OmegaConf.to_container(cfg, resolve=True)
     try:
         _refuse_empty_plant_file()
@@ -166,6 +176,7 @@ def _hydra_main(cfg: DictConfig):
             job,
             dataset.invalid_run_id(overrides),
             overrides,
+            config=_unvalidated(data),
             error=str(err),
             by_number=tuning,
         )
@@ -227,6 +238,59 @@ def _hydra_main(cfg: DictConfig):
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
     row.update(result.overall)
     return row
+
+
+def _unvalidated(data: dict) -> RunConfig | None:
+    """The refused job's config as far as it is known, unvalidated (None when even its types
+    are wrong): its row then names its members and values (``controller.kind``, ...), as the
+    batch launcher's invalid rows do."""
+    from aofstsm.app.schema import APP_KEYS
+    from aofstsm.config.tree import from_dict
+
+    try:
+        return from_dict({k: v for k, v in data.items() if k not in APP_KEYS})
+    except ConfigError:
+        return None
+
+
+#: When this process started (near enough: when the CLI was imported), to tell the
+#: ``multirun.yaml`` this launch wrote from one a former launch left.
+_STARTED = time.time()
+#: Sweep directories whose grid identity this process has checked.
+_claimed: set[str] = set()
+
+
+def _claim_grid(root: Path, cfg: DictConfig) -> None:
+    """Check the sweep directory's grid identity (``grid.json``) once per process, before the
+    first job of a stock launcher does any work, as the batch launcher does: a directory that
+    holds another grid is refused in the batch launcher's line (exit status 1).
+
+    The grid is that of the launch's master config: the ``multirun.yaml`` Hydra's basic
+    sweeper (and the batch sweeper) writes before the first job. NOTE: a sweeper that writes
+    none (Optuna's) is judged by this job's config, with the keys it searches
+    (``hydra.sweeper.params``) as the swept ones: that is its grid, since its jobs differ only
+    in those.
+    """
+    from hydra.core.hydra_config import HydraConfig
+
+    from aofstsm.app.compose import claim_sweep_grid
+
+    key = str(root.resolve())
+    if key in _claimed:
+        return
+    path = root / "multirun.yaml"
+    try:
+        current = not path.is_symlink() and path.stat().st_mtime >= _STARTED - 1.0
+    except OSError:
+        current = False
+    if current:
+        master = OmegaConf.load(path)
+    else:
+        params = OmegaConf.to_container(HydraConfig.get().sweeper, resolve=False).get("params")
+        task = OmegaConf.to_container(cfg, resolve=False)
+        master = OmegaConf.create({**task, "hydra": {"sweeper": {"params": params or {}}}})
+    claim_sweep_grid(root, master)
+    _claimed.add(key)
 
 
 def version_text() -> str:

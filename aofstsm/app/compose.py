@@ -35,6 +35,53 @@ def conf_dir() -> str:
 schema.register()
 
 
+def grid_fixed_config(master: DictConfig) -> dict:
+    """The fixed config of a sweep's grid (:func:`aofstsm.results.store.fixed_config`), the
+    identity that ``grid.json`` records and every launch into the directory must match.
+
+    ``master`` is the launch's config as Hydra composes it without the sweep overrides (the
+    launcher's config; ``multirun.yaml``): its task config, less every key its overrides
+    (``hydra.overrides.task``) sweep and every key a tuning sweeper searches
+    (``hydra.sweeper.params``). The batch sweeper and launcher and the task function under
+    a stock launcher all take it from here, so one grid has one identity whichever ran it.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from aofstsm.results import store
+
+    hydra = master.get("hydra") or {}
+    overrides = hydra.get("overrides", {}).get("task") or []
+    task = OmegaConf.to_container(overrides, resolve=False) if overrides else []
+    swept = [
+        o.key_or_group
+        for o in OverridesParser.create().parse_overrides([str(x) for x in task])
+        if o.is_sweep_override()
+    ]
+    params = hydra.get("sweeper", {}).get("params") or {}
+    swept += [str(k) for k in params]
+    data = {k: v for k, v in OmegaConf.to_container(master, resolve=False).items() if k != "hydra"}
+    return store.fixed_config(data, swept)
+
+
+def claim_sweep_grid(root, master: DictConfig) -> None:
+    """Record the grid's identity (:func:`grid_fixed_config`) in ``root/grid.json`` at the
+    first launch, or check it; before any work. A directory that holds another grid (or
+    whose lock or file cannot be had) ends the command in one line, exit status 1, the line
+    the batch launcher gives (:func:`aofstsm.results.store.claim_grid`)."""
+    import sys
+    from pathlib import Path
+
+    from aofstsm.results import store
+
+    root = Path(root)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        store.claim_grid(root, grid_fixed_config(master))
+    except (store.GridMismatch, store.DirectoryLocked, store.DatasetWriteError) as err:
+        print(f"aofstsm: {err}", file=sys.stderr)
+        sys.exit(1)
+
+
 def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     """A composed plain config → (validated :class:`RunConfig`, app keys such as ``resume``)."""
     data = dict(data)

@@ -540,8 +540,11 @@ FINISHED = ("ok", "diverged")
 _INDEX_COLUMNS = ["run_id", "job", "status", "finished_at", "overrides"]
 
 
-def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Table]:
-    """``{part name: table of columns}`` of every readable summary part under ``root``.
+def read_index(
+    root, columns: Sequence[str] = _INDEX_COLUMNS, paths: Sequence[Path] | None = None
+) -> dict[str, pa.Table]:
+    """``{part name: table of columns}`` of every readable summary part under ``root`` (of
+    ``paths`` only, when given).
 
     A part that cannot be read (garbage, truncated, a symbolic link) is named in one warning
     and treated as missing: its jobs count as never written, so ``resume`` runs them again.
@@ -549,7 +552,7 @@ def read_index(root, columns: Sequence[str] = _INDEX_COLUMNS) -> dict[str, pa.Ta
     import warnings
 
     out = {}
-    for path in part_files(root, SUMMARY):
+    for path in part_files(root, SUMMARY) if paths is None else paths:
         try:
             if path.is_symlink():
                 raise OSError(errno.ELOOP, "a symbolic link, which aofstsm never follows")
@@ -914,9 +917,20 @@ class JobIndex:
         #: run id -> (part, ``code``) of each of its finished rows (code None: written before
         #: the column existed, so never the current code's).
         self._finished: dict[str, list[tuple[str, str | None]]] = {}
-        top = -1
+        self._parts: set[str] = set()  # the summary parts indexed
+        self._top = -1
+        self._taken: dict[str, int] = {}
         tables = read_index(self.root)
+        self._add(tables)
+        self._reserved()
+        #: (part name, run id, job) of prior rows that a row of this launch replaces, and of
+        #: rows already superseded on disk (a launch killed before its compaction).
+        self.replaced: set[tuple[str, str, int]] = superseded(tables)
+
+    def _add(self, tables: dict[str, pa.Table]) -> None:
+        touched = set()
         for part, table in tables.items():
+            self._parts.add(part)
             for rid, job, status, code in zip(
                 table.column("run_id").to_pylist(),
                 table.column("job").to_pylist(),
@@ -925,23 +939,48 @@ class JobIndex:
                 strict=True,
             ):
                 self.prior.setdefault(rid, []).append((int(job), status, part))
+                touched.add(rid)
                 if status in FINISHED:
                     self._finished.setdefault(rid, []).append((part, code))
-                top = max(top, int(job))
-        for rows in self.prior.values():
-            rows.sort()
+                self._top = max(self._top, int(job))
+        for rid in touched:
+            self.prior[rid].sort()
+
+    def _reserved(self) -> None:
         reserved = [
             int(x["first_job"]) + int(x["jobs"])
             for x in launches(self.root)
             if isinstance(x.get("first_job"), int) and isinstance(x.get("jobs"), int)
         ]
         self.fresh = not self.prior and not reserved
-        self.next = max([top + 1, *reserved])
-        self._taken: dict[str, int] = {}
-        #: (part name, run id, job) of prior rows that a row of this launch replaces, and of
-        #: rows already superseded on disk (a launch killed before its compaction).
-        self.replaced: set[tuple[str, str, int]] = superseded(tables)
+        self.next = max([self._top + 1, *reserved])
         self._series = {p.name for p in part_files(self.root, TIMESERIES)}
+
+    def refresh(self) -> None:
+        """Bring the index up to the directory by reading only the parts it has not indexed
+        (a part's name is never reused: a rewritten part gets a new name) and forgetting
+        those gone; call it under the writer lock. A process writing one job at a time (the
+        task function under Hydra's basic launcher) thus reads each part once over a sweep,
+        not every part at every job. Afterwards the index answers as a new one would (its
+        :attr:`replaced` aside: what this index's rows replaced, until compacted)."""
+        self._taken.clear()
+        names = {p.name for p in part_files(self.root, SUMMARY)}
+        gone = self._parts - names
+        if gone:
+            self._parts -= gone
+            for rid in list(self.prior):
+                self.prior[rid] = [r for r in self.prior[rid] if r[2] not in gone]
+                if not self.prior[rid]:
+                    del self.prior[rid]
+            for rid in list(self._finished):
+                self._finished[rid] = [r for r in self._finished[rid] if r[0] not in gone]
+                if not self._finished[rid]:
+                    del self._finished[rid]
+            self._top = max((j for rows in self.prior.values() for j, _, _ in rows), default=-1)
+        new = sorted(names - self._parts)
+        if new:
+            self._add(read_index(self.root, paths=[self.root / SUMMARY / n for n in new]))
+        self._reserved()
 
     def reserve(self, jobs: int) -> dict:
         """The launch-record fields that reserve ``jobs`` numbers for this launch's new jobs."""
@@ -1174,6 +1213,33 @@ class DatasetWriter:
 
 
 _process_launch: dict[str, int] = {}  # resolved root -> this process's launch number
+#: (resolved root, by_number) -> this process's index of the directory, brought up to date
+#: (:meth:`JobIndex.refresh`) at each job instead of rebuilt from every part.
+_process_index: dict[tuple[str, bool], JobIndex] = {}
+
+
+def _job_index(root: Path, by_number: bool) -> JobIndex:
+    """This process's index of ``root``, refreshed; call under the writer lock."""
+    key = (str(root.resolve()), by_number)
+    index = _process_index.get(key)
+    if index is None:
+        index = _process_index[key] = JobIndex(root, by_number)
+    else:
+        index.refresh()
+    return index
+
+
+def job_finished(
+    root, rid: str, code: str | None = None, series: bool = False, by_number: bool = False
+) -> bool:
+    """Whether ``rid`` has a finished row in ``root`` (:meth:`JobIndex.finished`): what a
+    one-job launch asks before it runs (``resume``), from this process's index of the
+    directory, which reads only the parts written since the last question."""
+    root = Path(root)
+    if not Path(root, SUMMARY).is_dir():
+        return False
+    with writer_lock(root):
+        return _job_index(root, by_number).finished(rid, code, series)
 
 
 def write_job(
@@ -1195,7 +1261,7 @@ def write_job(
     root = Path(root)
     key = str(root.resolve())
     with writer_lock(root):
-        index = JobIndex(root, by_number)
+        index = _job_index(root, by_number)
         if key not in _process_launch:
             entry = {"started_at": time.time(), "command": provenance()["aofstsm.command"]}
             entry["launcher"] = "task function"
@@ -1221,4 +1287,5 @@ def write_job(
         writer.close()
         if index.replaced:
             compact(root, index.replaced)
+            index.replaced.clear()
     return num

@@ -28,7 +28,7 @@ from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
 from hydra.plugins.launcher import Launcher
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from hydra_plugins.aofstsm_batch.composer import Composer, one_line, task_part
+from hydra_plugins.aofstsm_batch.composer import Composer, one_line
 
 log = logging.getLogger(__name__)
 
@@ -227,31 +227,12 @@ class BatchLauncher(Launcher):
             args.append(f"hydra.sweep.dir={sweep_dir}")
         return shlex.join(["aofstsm", *args, "resume=true"])
 
-    def _fixed_config(self) -> dict:
-        """The grid's fixed config (:func:`aofstsm.results.store.fixed_config`): the launch's
-        task config, which Hydra composes without the sweep overrides, less every key they
-        sweep and every key a tuning sweeper searches (``hydra.sweeper.params``)."""
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        from aofstsm.results import store as dataset
-
-        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
-        task = OmegaConf.to_container(self.config.hydra.overrides.task, resolve=False)
-        swept = [
-            o.key_or_group
-            for o in parser.parse_overrides([str(x) for x in task])
-            if o.is_sweep_override()
-        ]
-        params = self.config.hydra.sweeper.get("params") or {}
-        swept += [str(k) for k in params]
-        data = OmegaConf.to_container(task_part(self.config), resolve=False)
-        return dataset.fixed_config(data, swept)
-
     def open(self, sweep_dir: Path, n_jobs: int | None = None) -> None:
         """Take the sweep directory's writer lock and record the launch (once per sweep);
         a bad launcher option, a locked or unwritable directory end the command here."""
         import time
 
+        from aofstsm.app.compose import grid_fixed_config
         from aofstsm.results import store as dataset
         from aofstsm.sweep.runner import SweepReport, SweepState
         from aofstsm.tuning.objective import optimizing
@@ -276,7 +257,7 @@ class BatchLauncher(Launcher):
                     "jobs": self.expected_jobs or n_jobs,
                 },
                 by_number=optimizing(self.config.hydra.sweeper),  # a trial is a job of its own
-                grid=self._fixed_config(),
+                grid=grid_fixed_config(self.config),
                 log=lambda line: print(f"aofstsm: {line}", file=sys.stderr, flush=True),
             )
         except (dataset.DirectoryLocked, dataset.DatasetWriteError, dataset.GridMismatch) as err:

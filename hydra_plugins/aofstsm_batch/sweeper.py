@@ -78,6 +78,12 @@ class BatchSweeper(BasicSweeper):
         try:
             if _batch_launcher(getattr(self, "launcher", None)):
                 return self._stream(arguments)
+            from aofstsm.app.compose import claim_sweep_grid
+
+            # A stock launcher's jobs write one by one: the grid's identity is checked here,
+            # before the first, as the batch launcher checks it (the task function checks it
+            # again, for a sweeper other than this one).
+            claim_sweep_grid(Path(str(self.config.hydra.sweep.dir)), self.config)
             return super().sweep(arguments)
         except (InvalidJob, ConfigError) as err:  # ConfigError: a job under the basic launcher
             # The launcher has run and written every valid job and logged each invalid one;
