@@ -13,6 +13,14 @@ All in one process tree, one after another, on the same machine:
    T=10 output=summary``, end to end (a subprocess, wall clock).
 4. *basic*: the first 50 of those jobs with ``hydra/launcher=basic``, end to end.
 
+``--write-path N`` measures instead the basic launcher's write path alone: N one-job writes
+(:func:`aofstsm.results.store.write_job`, as the task function makes under the basic launcher)
+into a new directory, with the process's index of the directory kept between jobs (each part
+read once) and, in the same run, with a new index at every job (the former path: every job
+read every part written before it, O(N^2) reads over a sweep):
+
+    python benchmarks/launcher.py --write-path 200
+
 Goal: batch <= 1.5 x kernel + start-up. Results are checked: the batch sweep's
 summary rows must equal the direct kernel's metrics. Not a test: no timing is asserted.
 """
@@ -43,6 +51,41 @@ def cli(*args) -> tuple[float, subprocess.CompletedProcess]:
     return wall, proc
 
 
+def write_path(n: int) -> dict:
+    """Seconds and Parquet reads of ``n`` one-job writes, index kept against rebuilt per job.
+
+    Each job writes a refused job's row (no run), so only the write path is timed.
+    """
+    from aofstsm.results import store
+
+    read = store.pq.read_table
+    reads = []
+
+    def counting(path, *args, **kwargs):
+        reads.append(path)
+        return read(path, *args, **kwargs)
+
+    store.pq.read_table = counting
+    out = {}
+    try:
+        for name, kept in (("rebuilt", False), ("kept", True)):
+            root = Path(tempfile.mkdtemp(prefix=f"aofstsm-write-path-{name}-"))
+            reads.clear()
+            start = time.perf_counter()
+            for k in range(n):
+                if not kept:  # the former path: a new index of the directory at each job
+                    store._process_index.clear()
+                store.write_job(root, k, f"job-{k}", [f"x={k}"], error="refused")
+            out[name] = {"seconds": time.perf_counter() - start, "part_reads": len(reads)}
+    finally:
+        store.pq.read_table = read
+    print(f"| {n} one-job writes | index rebuilt per job (before) | index kept (now) |")
+    print("|---|---|---|")
+    print(f"| seconds | {out['rebuilt']['seconds']:.2f} | {out['kept']['seconds']:.2f} |")
+    print(f"| Parquet reads | {out['rebuilt']['part_reads']} | {out['kept']['part_reads']} |")
+    return out
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description="batch launcher vs kernel vs basic launcher")
     parser.add_argument("--betas", type=int, default=20)
@@ -50,7 +93,16 @@ def main(argv=None) -> dict:
     parser.add_argument("--T", type=float, default=10.0)
     parser.add_argument("--basic", type=int, default=50, help="jobs under the basic launcher")
     parser.add_argument("--json", default=None, help="also write the numbers here")
+    parser.add_argument(
+        "--write-path", type=int, default=None, metavar="N",
+        help="only time N one-job writes of the basic launcher, index kept vs rebuilt per job",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.write_path is not None:
+        out = write_path(args.write_path)
+        if args.json:
+            Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        return out
 
     import numba
 
