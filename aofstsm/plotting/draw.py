@@ -34,6 +34,8 @@ import pandas as pd
 from matplotlib.colors import to_hex, to_rgb
 from matplotlib.figure import Figure
 
+from aofstsm import family
+
 # --------------------------------------------------------------------------------------------
 # Paper-like style
 # --------------------------------------------------------------------------------------------
@@ -121,8 +123,6 @@ CONTROLLER_COLORS = {
 _EXTRA_COLORS = ("#8C564B", "#7F7F7F", "#BCBD22", "#17BECF", "#9467BD")
 #: One line style per feedback.
 FEEDBACK_LINESTYLES = {"state": "-", "output": (0, (4.0, 1.6))}
-FEEDBACK_NAMES = {"state": "SF", "output": "OF"}
-CONTROLLER_NAMES = {"aofstsm": "AOFSTSM", "ofstsm": "OFSTSM", "fonftsm": "FONFTSM"}
 #: How much lighter (mixed with white) a noisy run's colour is.
 NOISE_LIGHTEN = 0.45
 #: Hues and markers of several runs of one controller × feedback in one figure (Fig. 2's β
@@ -203,9 +203,15 @@ def config_style_key(config) -> tuple[str, str, bool]:
     return (config.controller.kind, config.observer.feedback, config.noise.power > 0.0)
 
 
+def member_label(fam: str, kind: str) -> str:
+    """The display name a member declares (its ``LABEL``, :func:`aofstsm.family.labels`:
+    ``"AOFSTSM"``, the observer ``"SF"``), else ``kind`` itself."""
+    return family.labels(fam).get(kind, kind)
+
+
 def default_label(controller: str, feedback: str, noisy: bool) -> str:
-    name = CONTROLLER_NAMES.get(controller, controller)
-    return f"{name} ({FEEDBACK_NAMES.get(feedback, feedback)})" + (", noise" if noisy else "")
+    name = member_label("controller", controller)
+    return f"{name} ({member_label('observer', feedback)})" + (", noise" if noisy else "")
 
 
 def diverged_label(label: str, status: str, t_stop: float) -> str:

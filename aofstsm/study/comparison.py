@@ -28,17 +28,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from aofstsm import family
 from aofstsm.config.tree import RunConfig
 from aofstsm.results import store as dataset
 from aofstsm.study import claims as cl
 from aofstsm.tuning import objective as ob
 
+#: Display names: each controller's and observer's declared ``LABEL`` (aofstsm.family.labels),
+#: and the noise settings'.
 PRETTY = {
-    "aofstsm": "AOFSTSM",
-    "ofstsm": "OFSTSM",
-    "fonftsm": "FONFTSM",
-    "state": "SF",
-    "output": "OF",
+    **family.labels("controller"),
+    **family.labels("observer"),
     "none": "no noise",
     "paper": "paper noise",
 }

@@ -9,22 +9,21 @@ from functools import lru_cache
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
+from aofstsm import family
 from aofstsm.app.compose import compose, search_path_key, to_run_config
 from aofstsm.config.tree import RunConfig
 
-#: Short names for swept keys in run labels.
-_PRETTY_VALUES = {
-    ("controller", "aofstsm"): "AOFSTSM",
-    ("controller", "ofstsm"): "OFSTSM",
-    ("controller", "fonftsm"): "FONFTSM",
-    ("controller", "sta"): "STA",
-    ("controller", "boundary_layer"): "boundary-layer SMC",
-    ("controller", "computed_torque"): "computed-torque PD",
-    ("observer", "state"): "SF",
-    ("observer", "output"): "OF",
-    ("noise", "none"): "no noise",
-    ("noise", "paper"): "noise",
-}
+#: Short names for swept values in run labels that are no family member's (a member's is the
+#: ``LABEL`` it declares, :func:`aofstsm.family.labels`).
+_PRETTY_VALUES = {("noise", "none"): "no noise", ("noise", "paper"): "noise"}
+
+
+def _pretty(key: str, value: str) -> str | None:
+    """A swept value's short name: a controller's or observer's label, else one of
+    :data:`_PRETTY_VALUES`, else None."""
+    if key in ("controller", "observer"):
+        return family.labels(key).get(value, value)
+    return _PRETTY_VALUES.get((key, value))
 
 
 @dataclass(frozen=True)
@@ -56,11 +55,11 @@ def _label(pairs) -> str:
     controller = observer = None
     for key, value in pairs:
         if key == "controller":
-            controller = _PRETTY_VALUES.get((key, value), value)
+            controller = _pretty(key, value)
         elif key == "observer":
-            observer = _PRETTY_VALUES.get((key, value), value)
-        elif (key, value) in _PRETTY_VALUES:
-            parts.append(_PRETTY_VALUES[(key, value)])
+            observer = _pretty(key, value)
+        elif _pretty(key, value) is not None:
+            parts.append(_pretty(key, value))
         else:
             name = key.split(".")[-1].replace("beta", "β").replace("nu", "ν")
             parts.append(f"{name} = {value}")

@@ -23,6 +23,7 @@ from aofstsm.plotting.draw import (
     default_label,
     legend_below,
     mark_stop,
+    member_label,
     new_figure,
     paper_style,
     save_figure,
@@ -440,8 +441,7 @@ def torque_figure(runs, results, title: str, transient: float = 1.0):
     window = zoom_window(t_end, transient)
     titles = []
     for c in controllers:
-        name = {"aofstsm": "AOFSTSM", "ofstsm": "OFSTSM", "fonftsm": "FONFTSM"}.get(c, c)
-        titles += [name, f"zoom {window[0]:.3g}–{window[1]:.3g} s"]
+        titles += [member_label("controller", c), f"zoom {window[0]:.3g}–{window[1]:.3g} s"]
     with paper_style():
         fig, axes = new_figure(n, 2 * len(controllers), width="two", row_height=1.3)
         for j in range(n):
