@@ -24,7 +24,13 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from aofstsm import metrics as met
-from aofstsm.app.compose import CONF_PATH, conf_dir, split_app_config, to_run_config
+from aofstsm.app.compose import (
+    CONF_PATH,
+    conf_dir,
+    split_app_config,
+    to_run_config,
+    unvalidated,
+)
 from aofstsm.config.tree import ConfigError, RunConfig
 from aofstsm.tuning import objective
 
@@ -176,7 +182,7 @@ def _hydra_main(cfg: DictConfig):
             job,
             dataset.invalid_run_id(overrides),
             overrides,
-            config=_unvalidated(data),
+            config=unvalidated(data),
             error=str(err),
             by_number=tuning,
         )
@@ -238,19 +244,6 @@ def _hydra_main(cfg: DictConfig):
     row = {"run_id": dataset.run_id(config), "status": result.status, "t_stop": result.t_stop}
     row.update(result.overall)
     return row
-
-
-def _unvalidated(data: dict) -> RunConfig | None:
-    """The refused job's config as far as it is known, unvalidated (None when even its types
-    are wrong): its row then names its members and values (``controller.kind``, ...), as the
-    batch launcher's invalid rows do."""
-    from aofstsm.app.schema import APP_KEYS
-    from aofstsm.config.tree import from_dict
-
-    try:
-        return from_dict({k: v for k, v in data.items() if k not in APP_KEYS})
-    except ConfigError:
-        return None
 
 
 #: When this process started (near enough: when the CLI was imported), to tell the

@@ -82,6 +82,16 @@ def claim_sweep_grid(root, master: DictConfig) -> None:
         sys.exit(1)
 
 
+def unvalidated(data: dict) -> RunConfig | None:
+    """A refused job's config as far as it is known, unvalidated (None when even its types or
+    member names are wrong): its ``invalid`` row then names its members and values
+    (``controller.kind``, ...), under the batch launcher and the basic one alike."""
+    try:
+        return from_dict({k: v for k, v in data.items() if k not in schema.APP_KEYS})
+    except ConfigError:
+        return None
+
+
 def split_app_config(data: dict) -> tuple[RunConfig, dict]:
     """A composed plain config → (validated :class:`RunConfig`, app keys such as ``resume``)."""
     data = dict(data)

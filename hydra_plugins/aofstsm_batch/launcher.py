@@ -314,32 +314,16 @@ class BatchLauncher(Launcher):
             if self.expected_jobs is None:  # not under the batch sweeper: one batch is all
                 self.finish()
 
-    def _launch(self, job_overrides, initial_job_idx: int):
-        from aofstsm.app.compose import split_app_config
-        from aofstsm.app.schema import APP_KEYS
-        from aofstsm.config.tree import ConfigError, from_dict
-        from aofstsm.results import store as dataset
-        from aofstsm.sweep.executors import ExecutorError, make_executor
-        from aofstsm.sweep.runner import Job, run_sweep
-        from aofstsm.tuning.objective import from_app_or_default, optimizing
-        from aofstsm.tuning.search import expand_seeds, job_return
-
-        setup_globals()
-        assert self.config is not None and self.hydra_context is not None
-        self._check_options()
-        configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
-        sweep_dir = Path(str(self.config.hydra.sweep.dir))
-        self.open(sweep_dir, len(job_overrides))
-        try:
-            config_text = self._write_sweep_provenance(sweep_dir)
-        except OSError as err:
-            self.finish()
-            cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
-        log.info(
-            f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
-        )
-
+    def _compose(self, job_overrides, initial_job_idx: int):
+        """Every job of the batch composed and validated (:class:`Composer`): lists of the
+        jobs (a refused one carries its error), their task and Hydra configs, job directories
+        and objectives. A refused job is logged here and does not stop the others."""
         from hydra.core.hydra_config import HydraConfig
+
+        from aofstsm.app.compose import split_app_config, unvalidated
+        from aofstsm.config.tree import ConfigError
+        from aofstsm.sweep.runner import Job
+        from aofstsm.tuning.objective import from_app_or_default
 
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = Composer(self.hydra_context, self.config)
@@ -357,13 +341,9 @@ class BatchLauncher(Launcher):
                     objective = app["objective"]
                     job = Job(num, shown, config=config, resume=resume)
                 except ConfigError as err:
-                    try:
-                        unvalidated = from_dict(
-                            {k: v for k, v in data.items() if k not in APP_KEYS}
-                        )
-                    except ConfigError:
-                        unvalidated = None
-                    job = Job(num, shown, error=str(err), unvalidated=unvalidated, resume=resume)
+                    job = Job(
+                        num, shown, error=str(err), unvalidated=unvalidated(data), resume=resume
+                    )
                     objective = from_app_or_default(data.get("objective"))
             except Exception as err:  # composition: unknown key, wrong type, bad override
                 job = Job(num, shown, error=one_line(err))
@@ -383,6 +363,34 @@ class BatchLauncher(Launcher):
         for job in jobs:
             if job.error is not None:
                 log.error(f"#{job.num} {' '.join(job.overrides)}: invalid: {job.error}")
+
+        return jobs, task_cfgs, hydra_cfgs, job_dirs, objectives
+
+    def _launch(self, job_overrides, initial_job_idx: int):
+        from aofstsm.results import store as dataset
+        from aofstsm.sweep.executors import ExecutorError, make_executor
+        from aofstsm.sweep.runner import run_sweep
+        from aofstsm.tuning.objective import optimizing
+        from aofstsm.tuning.search import expand_seeds, job_return
+
+        setup_globals()
+        assert self.config is not None and self.hydra_context is not None
+        self._check_options()
+        configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
+        sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        self.open(sweep_dir, len(job_overrides))
+        try:
+            config_text = self._write_sweep_provenance(sweep_dir)
+        except OSError as err:
+            self.finish()
+            cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
+        log.info(
+            f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
+        )
+
+        jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = self._compose(
+            job_overrides, initial_job_idx
+        )
 
         if self._executor is None:
             ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
