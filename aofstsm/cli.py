@@ -260,9 +260,9 @@ def _claim_grid(root: Path, cfg: DictConfig) -> None:
 
     The grid is that of the launch's master config: the ``multirun.yaml`` Hydra's basic
     sweeper (and the batch sweeper) writes before the first job. NOTE: a sweeper that writes
-    none (Optuna's) is judged by this job's config, with the keys it searches
-    (``hydra.sweeper.params``) as the swept ones: that is its grid, since its jobs differ only
-    in those.
+    none (Optuna's) is judged by this job's config, less the keys it searches: those of
+    ``hydra.sweeper.params`` and of the command line's sweep overrides
+    (``controller.k1=interval(1,50)``; a stock launcher runs its jobs in the command's process).
     """
     from hydra.core.hydra_config import HydraConfig
 
@@ -281,9 +281,28 @@ def _claim_grid(root: Path, cfg: DictConfig) -> None:
     else:
         params = OmegaConf.to_container(HydraConfig.get().sweeper, resolve=False).get("params")
         task = OmegaConf.to_container(cfg, resolve=False)
-        master = OmegaConf.create({**task, "hydra": {"sweeper": {"params": params or {}}}})
+        hydra = {"sweeper": {"params": params or {}}, "overrides": {"task": _sweep_arguments()}}
+        master = OmegaConf.create({**task, "hydra": hydra})
     claim_sweep_grid(root, master)
     _claimed.add(key)
+
+
+def _sweep_arguments() -> list[str]:
+    """The command line's sweep overrides (``key=a,b``, ``key=interval(1,50)``, ...)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    out = []
+    for arg in sys.argv[1:]:
+        if arg.startswith("-") or "=" not in arg:
+            continue
+        try:
+            (o,) = parser.parse_overrides([arg])
+        except Exception:  # not an override of this command (an embedding program's argv)
+            continue
+        if o.is_sweep_override() and not o.is_hydra_override():
+            out.append(arg)
+    return out
 
 
 def version_text() -> str:

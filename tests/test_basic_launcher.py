@@ -125,3 +125,26 @@ def test_resume_does_not_trust_a_row_whose_part_is_gone(tmp_path):
     for part in store.part_files(tmp_path):
         part.unlink()
     assert not store.job_finished(tmp_path, rid)  # the index forgets what is no longer there
+
+
+def test_an_optuna_study_under_the_basic_launcher_keeps_one_grid(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    d = tmp_path / "d"
+    args = [
+        "-m",
+        "hydra/sweeper=aofstsm_optuna",
+        "hydra/launcher=basic",
+        "hydra.sweeper.n_trials=2",
+        "hydra.sweeper.n_jobs=1",
+        "controller.k1=interval(1,50)",  # searched: not part of the grid's identity
+        f"hydra.sweeper.storage=sqlite:///{tmp_path / 'study.db'}",
+        "hydra.sweeper.study_name=s",
+        "output=summary",
+        f"hydra.sweep.dir={d}",
+    ]
+    for _ in range(2):  # the study resumed: new gains, the same grid
+        proc = cli(*args, "T=0.1")
+        assert proc.returncode == 0, proc.stderr
+    assert len(set(load(d)["controller.k1"])) == 4
+    assert "T = 0.1 there, 0.2 here" in _refusal(cli(*args, "T=0.2"))
+    assert len(load(d)) == 4
