@@ -63,7 +63,6 @@ def compile_reason(config=None, kernel=None) -> str | None:
     """Why the kernel of ``config`` (or ``kernel``, a member set) must compile before it runs,
     one of :data:`REASONS`' values; ``None`` when it is ready (compiled in this process or in
     Numba's cache for the current code)."""
-    from dataclasses import asdict
 
     from aofstsm.kernels import cache, codegen
 
@@ -80,7 +79,7 @@ def compile_reason(config=None, kernel=None) -> str | None:
         return REASONS["new"]
     if path is None:
         return REASONS["uncached"]
-    wanted = asdict(kernel)
+    wanted = codegen.header_choices(kernel)  # as the module's first line records them
     others = [p for p in path.parent.glob(cache.KERNEL_GLOB + ".py") if p.stem != name]
     if not others:
         return REASONS["empty"]

@@ -229,13 +229,21 @@ def source(members: Members) -> str:
     text = _block(text, "model terms", terms, optional=True)
     text = _block(text, "model torque", torque, optional=True)
     text = _plant_blocks(text, members)
-    # The plant's non-idealities are named only when on: the default kernels' source stays as
-    # it was before they existed (so their cache files do too).
-    chosen = {k: v for k, v in asdict(members).items() if k not in _PLANT_EXTRAS or v}
-    return HEADER + json.dumps(chosen) + "\n" + text
+    return HEADER + json.dumps(header_choices(members)) + "\n" + text
 
 
 _PLANT_EXTRAS = ("friction", "payload", "pulse")
+
+
+def header_choices(members: Members) -> dict:
+    """The member choices a kernel module's first line records (after :data:`HEADER`).
+
+    The plant's non-idealities are named only when on: the default kernels' source stays as it
+    was before they existed (so their cache files do too).
+    """
+    return {k: v for k, v in asdict(members).items() if k not in _PLANT_EXTRAS or v}
+
+
 _RK4 = "rk4_step(p, q, qdot, {tau}, h, kq, kv, qs, vs, M, work)"
 
 
