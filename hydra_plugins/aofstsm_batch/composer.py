@@ -92,6 +92,7 @@ class Composer:
         self._parsed: dict[str, tuple] = {}
         self._effects: dict[tuple, tuple] = {}
         self._scratch: dict[tuple, DictConfig] = {}
+        self._key_structural: dict[str, bool] = {}  # a plain key=value line's key: structural?
 
     def _parse(self, line: str):
         """``(override, structural?, simple?, interpolated?)`` of one override, parsed once."""
@@ -109,6 +110,36 @@ class Composer:
             simple = o.type == self.change and not isinstance(o.value(), dict)
             hit = self._parsed[line] = (o, structural, simple, interpolated)
         return hit
+
+    def resumes(self, overrides) -> bool:
+        """Whether a job's overrides ask for ``resume=true`` (the last such line counts)."""
+        lines = [self._parse(o)[0] for o in overrides if o.startswith("resume=")]
+        return bool(lines) and lines[-1].value() is True
+
+    def group(self, overrides) -> tuple | None:
+        """The structural overrides of a job whose config is a function of its overrides text
+        on the *values* path (a resume groups finished jobs by them:
+        :meth:`aofstsm.sweep.runner.SweepState.known_finished`); None for a job composed job by
+        job (an interpolated override, a base with interpolations)."""
+        structural = []
+        for line in overrides:
+            # Parsing every distinct override (seed=123456) costs a millisecond: a plain
+            # key=value line is judged by its key, parsed once; anything else is parsed.
+            key, eq, value = line.partition("=")
+            plain = eq and "${" not in value and key[:1] not in "+~" and "@" not in key
+            if plain and key in self._key_structural:
+                is_structural = self._key_structural[key]
+            else:
+                _, is_structural, _, interpolated = self._parse(line)
+                if interpolated:
+                    return None
+                if plain:
+                    self._key_structural[key] = is_structural
+            if is_structural:
+                structural.append(line)
+        structural = tuple(structural)
+        _, _, slow, plain_base = self._base(structural)
+        return None if slow or plain_base is None else structural
 
     def _base(self, structural: tuple):
         base = self.bases.get(structural)

@@ -321,32 +321,8 @@ class BatchLauncher(Launcher):
         from aofstsm.tuning.objective import optimizing
 
         first = list(job_overrides[0]) if job_overrides else []
-        resume = [composer._parse(o)[0] for o in first if o.startswith("resume=")]
-        if not resume or resume[-1].value() is not True or optimizing(self.config.hydra.sweeper):
+        if not composer.resumes(first) or optimizing(self.config.hydra.sweeper):
             return {}
-
-        structural_key: dict[str, bool] = {}  # whether a plain key=value line is structural
-
-        def group(overrides):
-            # Parsing every distinct override (seed=123456) costs a millisecond: a plain
-            # key=value line is judged by its key, parsed once; anything else is parsed.
-            structural = []
-            for line in overrides:
-                key, eq, value = line.partition("=")
-                plain = eq and "${" not in value and key[:1] not in "+~" and "@" not in key
-                if plain and key in structural_key:
-                    is_structural = structural_key[key]
-                else:
-                    _, is_structural, _, interpolated = composer._parse(line)
-                    if interpolated:  # composed job by job
-                        return None
-                    if plain:
-                        structural_key[key] = is_structural
-                if is_structural:
-                    structural.append(line)
-            structural = tuple(structural)
-            _, _, slow, plain_base = composer._base(structural)
-            return None if slow or plain_base is None else structural
 
         def check(overrides):
             try:
@@ -356,7 +332,7 @@ class BatchLauncher(Launcher):
                 return None
             return dataset.run_id(config), code_of(config), bool(config.output.timeseries)
 
-        return self._state.known_finished(job_overrides, group, check)
+        return self._state.known_finished(job_overrides, composer.group, check)
 
     def launch(self, job_overrides, initial_job_idx: int):
         try:
