@@ -127,6 +127,29 @@ def test_resume_does_not_trust_a_row_whose_part_is_gone(tmp_path):
     assert not store.job_finished(tmp_path, rid)  # the index forgets what is no longer there
 
 
+def test_a_refreshed_index_knows_the_finished_overrides_a_new_one_would(tmp_path):
+    # The resume shortcut finds finished rows by their overrides text (JobIndex.by_overrides):
+    # an index brought up to date part by part must know the same texts as one built afresh,
+    # and forget the text of a row whose part is gone.
+    base = aofstsm.RunConfig(T=0.1).replace(**{"output.timeseries": False})
+    index = store.JobIndex(tmp_path)
+    assert index.by_overrides == {}
+    for k in range(3):
+        config = base.replace(seed=k)
+        metrics = np.zeros((config.n_joints, len(aofstsm.METRIC_NAMES)))
+        result = Result(config, "ok", 0.1, metrics)
+        store.write_job(tmp_path, k, store.run_id(config), [f"seed={k}"], config, result)
+    index.refresh()
+    assert len(index.by_overrides) == 3
+    assert index.by_overrides == store.JobIndex(tmp_path).by_overrides
+    first = store.part_files(tmp_path)[0]
+    (gone,) = [t for t, hit in index.by_overrides.items() if hit[2] == first.name]
+    first.unlink()
+    index.refresh()
+    assert gone not in index.by_overrides and len(index.by_overrides) == 2
+    assert index.by_overrides == store.JobIndex(tmp_path).by_overrides
+
+
 def test_an_optuna_study_under_the_basic_launcher_keeps_one_grid(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
     d = tmp_path / "d"
