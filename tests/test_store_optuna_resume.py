@@ -50,7 +50,9 @@ def test_a_resumed_study_runs_the_failed_trials_parameters_again(tmp_path):
     assert proc.returncode == 130
     stopped = load(sweep).set_index("job")
     assert list(stopped["status"]) == ["interrupted", "interrupted"]
-    assert (stopped["t_stop"] < T).all()
+    # Stopped inside the kernel call (t_stop < T), or, on a cold kernel cache where the signal
+    # lands in the compile, before the runs started (t_stop NaN): never run to T.
+    assert ((stopped["t_stop"] < T) | stopped["t_stop"].isna()).all()
 
     done = subprocess.run(args, capture_output=True, text=True, env=ENV, timeout=600)
     assert done.returncode == 0, done.stderr
