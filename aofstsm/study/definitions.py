@@ -116,7 +116,8 @@ def _expand(name: str, overrides) -> list[StudyRun]:
     if settings.get("kind") == "stability":  # grids of cells (aofstsm.study.stability)
         from aofstsm.study.stability import map_runs
 
-        return [StudyRun(*fields) for fields in map_runs(settings, tuple(base))]
+        seeds = _seeds(settings.get("seeds", 1))
+        return [StudyRun(*fields) for fields in map_runs(settings, tuple(base), seeds)]
     runs: list[StudyRun] = []
     if settings.get("cases"):
         # ``study.seeds: n``: each point n times, over noise seeds 0 … n−1. One composition

@@ -37,18 +37,17 @@ def _values(spec: dict, field: str) -> list:
     return [float(base) * float(v) for v in levels]
 
 
-def map_runs(settings: dict, base: tuple[str, ...]) -> list[tuple]:
+def map_runs(settings: dict, base: tuple[str, ...], seeds) -> list[tuple]:
     """The runs of every map of ``settings["maps"]``: ``(label, case, overrides, config, axis,
     level)`` fields of :class:`aofstsm.study.definitions.StudyRun`, where ``case`` is the map's
     name and ``axis`` is ``"x_index,y_index"`` (the cell). One composition per map: the cell's
-    settings and the seed are replaced on the composed config."""
+    settings and the seed are replaced on the composed config. ``seeds``: each cell's seeds
+    (``study.seeds`` as :mod:`aofstsm.study.definitions` reads it)."""
     from aofstsm.app.compose import compose, to_run_config
-    from aofstsm.study.definitions import _seeds
 
     maps = settings.get("maps") or {}
     if not maps:
         raise ValueError("study.maps is empty: a stability study needs at least one map")
-    seeds = _seeds(settings.get("seeds", 1))
     out = []
     for name, spec in maps.items():
         ov = (*base, *spec.get("overrides", []))
