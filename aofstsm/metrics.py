@@ -15,6 +15,8 @@ peak_torque          max |τ|
 chattering           Σ |τ_k − τ_{k−1}| / T (torque total variation per second; not of z2)
 peak_torque_cmd      max |τc|, the torque the controller commanded (docs/model.md §12)
 saturated_fraction   fraction of the samples in which the actuator saturated (docs/model.md §12)
+chattering_hf        sqrt(mean τ_hp²) over t ≥ transient, τ_hp = τ through a second-order
+                     Butterworth high-pass filter at ``metrics.chattering_cutoff`` (50 Hz)
 ===================  ==========================================================================
 
 τ is the torque applied to the plant (the actuator member's output): with the ideal actuator
@@ -22,7 +24,7 @@ saturated_fraction   fraction of the samples in which the actuator saturated (do
 
 Overall values (:func:`overall`) combine the joints: RMS of the joints' RMSE, sums for the
 integrals, effort and chattering, the mean for saturated_fraction (the fraction of all joint
-samples), maxima for the rest.
+samples), the RMS of the joints' chattering_hf, maxima for the rest.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ METRIC_NAMES = (
     "chattering",
     "peak_torque_cmd",
     "saturated_fraction",
+    "chattering_hf",
 )
 N_METRICS = len(METRIC_NAMES)
 (
@@ -61,6 +64,7 @@ N_METRICS = len(METRIC_NAMES)
     CHATTERING,
     PEAK_TAU_CMD,
     SATURATED_FRACTION,
+    CHATTERING_HF,
 ) = range(N_METRICS)
 
 # Accumulator layout (per joint).
@@ -78,8 +82,11 @@ N_METRICS = len(METRIC_NAMES)
     A_PREV_TAU,
     A_PEAK_TAU_CMD,
     A_N_SATURATED,
-) = range(13)
-N_ACC = 13
+    A_HP_S1,
+    A_HP_S2,
+    A_SUM_HP2_AFTER,
+) = range(16)
+N_ACC = 16
 
 #: How the overall value of each metric combines the joints.
 _COMBINE = {
@@ -95,12 +102,37 @@ _COMBINE = {
     "chattering": "sum",
     "peak_torque_cmd": "max",
     "saturated_fraction": "mean",
+    "chattering_hf": "rms",
 }
 
 
 @njit(inline="always")
-def accumulate(acc, k, t, h, e, tau, transient, tol):
-    """Fold sample k (errors ``e`` and torques ``tau``, each (n,)) into ``acc`` (n, N_ACC)."""
+def highpass_coeffs(cutoff, h):
+    """The ``chattering_hf`` filter's biquad coefficients ``(b0, a1, a2)`` (docs/model.md §8).
+
+    The second-order Butterworth high-pass H(s) = s² / (s² + √2 ω_c s + ω_c²), discretised by
+    the bilinear transform with the cutoff pre-warped, K = tan(π f_c h), so that the discrete
+    filter's gain at f_c is exactly 1/√2:
+
+        H(z) = b0 (1 − 2 z⁻¹ + z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²),
+        b0 = 1 / (1 + √2 K + K²), a1 = 2 (K² − 1) b0, a2 = (1 − √2 K + K²) b0.
+
+    ``cutoff`` [Hz] must lie in (0, 1/(2h)) (validate() refuses the rest). A tuple of floats:
+    the kernel computes it once per run and allocates nothing.
+    """
+    K = math.tan(math.pi * cutoff * h)
+    KK = K * K
+    b0 = 1.0 / (1.0 + math.sqrt(2.0) * K + KK)
+    return (b0, 2.0 * (KK - 1.0) * b0, (1.0 - math.sqrt(2.0) * K + KK) * b0)
+
+
+@njit(inline="always")
+def accumulate(acc, k, t, h, e, tau, transient, tol, hp):
+    """Fold sample k (errors ``e`` and torques ``tau``, each (n,)) into ``acc`` (n, N_ACC).
+
+    ``hp``: the high-pass filter's :func:`highpass_coeffs`, run on τ every plant step.
+    """
+    b0, a1, a2 = hp
     n = e.shape[0]
     after = t >= transient - 0.5 * h
     for i in range(n):
@@ -122,7 +154,18 @@ def accumulate(acc, k, t, h, e, tau, transient, tol):
             acc[i, A_PEAK_TAU] = abs(ti)
         if k > 0:
             acc[i, A_TV_TAU] += abs(ti - acc[i, A_PREV_TAU])
+        else:
+            # The filter starts at rest on τ_0 (its steady state for a constant input, output
+            # 0): a zero state would read the step from 0 to τ_0 as high-frequency torque.
+            acc[i, A_HP_S1] = -b0 * ti
+            acc[i, A_HP_S2] = b0 * ti
         acc[i, A_PREV_TAU] = ti
+        # High-pass biquad, transposed direct form II (b1 = −2 b0, b2 = b0).
+        y = b0 * ti + acc[i, A_HP_S1]
+        acc[i, A_HP_S1] = -2.0 * b0 * ti - a1 * y + acc[i, A_HP_S2]
+        acc[i, A_HP_S2] = b0 * ti - a2 * y
+        if after:
+            acc[i, A_SUM_HP2_AFTER] += y * y
 
 
 @njit(inline="always")
@@ -180,6 +223,9 @@ def finalize(acc, n_done, h, last_t, out, actuated, n_control):
         else:
             out[i, PEAK_TAU_CMD] = acc[i, A_PEAK_TAU]
             out[i, SATURATED_FRACTION] = 0.0 if n_done > 0 else math.nan
+        out[i, CHATTERING_HF] = (
+            math.sqrt(acc[i, A_SUM_HP2_AFTER] / n_after) if n_after > 0 else math.nan
+        )
 
 
 def overall(per_joint):

@@ -298,12 +298,14 @@ class MetricsConfig:
 
     ``transient``: the "after" metrics use t >= transient [s]. ``None`` (the default) means the
     paper's 1 s, shortened to T/2 for runs of T < 2 s so that a short run still has an "after"
-    part (:func:`transient_of`); a value set by hand must be < T.
+    part (:func:`transient_of`); a value set by hand must be < T. ``chattering_cutoff``: the
+    cutoff f_c [Hz] of the ``chattering_hf`` metric's high-pass filter, 0 < f_c < 1/(2 dt).
     """
 
     transient: float | None = None
     convergence_tol: float = 1.0e-2
     divergence_bound: float = 100.0
+    chattering_cutoff: float = 50.0
 
 
 @dataclass(frozen=True)
@@ -764,6 +766,9 @@ def validate(config: RunConfig) -> RunConfig:
         _check_transient(mt.transient, T)
     _number("metrics.convergence_tol", mt.convergence_tol, low=0.0)
     _number("metrics.divergence_bound", mt.divergence_bound, low=0.0)
+    # The high-pass filter runs at the plant step: its cutoff must lie below dt's Nyquist
+    # frequency, where the bilinear transform's pre-warping tan(π f_c dt) is finite.
+    _number("metrics.chattering_cutoff", mt.chattering_cutoff, low=0.0, high=0.5 / dt)
 
     out = config.output
     if not isinstance(out.timeseries, bool):

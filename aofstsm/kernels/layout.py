@@ -14,11 +14,14 @@ RUN_PARAM_NAMES = (
     "payload_time",
     "pulse_start",
     "pulse_end",
+    "chattering_cutoff",
 )
 R_BETA, R_NOISE_SIGMA, R_TRANSIENT, R_CONVERGENCE_TOL, R_DIVERGENCE_BOUND = range(5)
 #: The payload's pickup time and the pulse's window [start, end) [s] (docs/model.md §14; read
 #: only by kernels generated with a payload or a pulse).
-R_PAYLOAD_TIME, R_PULSE_START, R_PULSE_END = range(5, len(RUN_PARAM_NAMES))
+R_PAYLOAD_TIME, R_PULSE_START, R_PULSE_END = range(5, 8)
+#: The high-pass filter's cutoff f_c [Hz] of the ``chattering_hf`` metric (docs/model.md §8).
+R_CHATTERING_CUTOFF = 8
 
 #: Per-run integer parameters, ``run_ints[r, :]``.
 RUN_INT_NAMES = ("window_length", "noise_hold", "seed", "soe_exact", "substeps")

@@ -208,6 +208,8 @@ def simulate_run(
     transient = run_params[r, L.R_TRANSIENT]
     tol = run_params[r, L.R_CONVERGENCE_TOL]
     bound = run_params[r, L.R_DIVERGENCE_BOUND]
+    # The chattering_hf metric's high-pass biquad, designed once per run (docs/model.md §8).
+    hp = metrics.highpass_coeffs(run_params[r, L.R_CHATTERING_CUTOFF], h)
     window_length = run_ints[r, L.I_WINDOW]
     n_exact = run_ints[r, L.I_SOE_EXACT]
     coef = memory_coeffs[r]
@@ -395,7 +397,7 @@ def simulate_run(
         # 6. Metrics and time series, on the true state.
         for i in range(n):
             e_true[i] = q[i] - qd[i]
-        metrics.accumulate(acc, k, t, h, e_true, tau, transient, tol)
+        metrics.accumulate(acc, k, t, h, e_true, tau, transient, tol, hp)
         n_done = k + 1
         if n_records > 0 and k % decimation == 0:
             row = out_timeseries[r, k // decimation]
