@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import aofstsm
-from aofstsm import metrics as met
 from aofstsm import RunConfig
+from aofstsm import metrics as met
 from aofstsm.values import ConfigError
 
 HF = met.METRIC_NAMES.index("chattering_hf")
