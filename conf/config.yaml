@@ -25,7 +25,7 @@ metrics:
   transient: null      # metrics "after" use t >= transient [s]; null: the paper's 1 s (T/2 when T < 2 s)
   convergence_tol: 0.01  # |e| bound for the convergence time [rad]
   divergence_bound: 100.0  # |q| above this [rad] flags the run as diverged
-  chattering_cutoff: 50.0  # high-pass cutoff [Hz] of chattering_hf; 0 < value < 1/(2 dt)
+  chattering_cutoff: null  # chattering_hf cutoff [Hz], < 1/(2 dt); null: 50 Hz (NaN if dt >= 0.01)
 
 dt: 0.001              # fixed step [s] (paper: RK, 0.001 s)
 control_dt: null       # controller/observer/memory period [s], a multiple of dt (null: dt)

@@ -143,7 +143,24 @@ def test_summary_and_load_carry_it(compiled, tmp_path):
         assert column in frame.columns
     assert frame["chattering_hf"].iloc[0] == pytest.approx(r.metric("chattering_hf"))
     assert frame["chattering_hf_j2"].iloc[0] == pytest.approx(r.metric("chattering_hf", joint=2))
-    assert frame["metrics.chattering_cutoff"].iloc[0] == 50.0
+    assert frame["chattering_hf"].iloc[0] > 0
+
+
+def test_default_cutoff_is_50_hz_or_nan_where_dt_cannot_resolve_it(compiled):
+    """The default (None) is 50 Hz: it equals 50 set by hand. A plant step too coarse for 50 Hz
+    is not refused by the default (every other metric still scores it): its chattering_hf is
+    NaN, while 50 Hz set by hand at that dt is refused."""
+    base = RunConfig(T=2.0, output=aofstsm.OutputConfig(timeseries=False))
+    default = aofstsm.simulate(base)
+    by_hand = aofstsm.simulate(base.replace(**{"metrics.chattering_cutoff": 50.0}))
+    np.testing.assert_array_equal(default.metrics, by_hand.metrics)
+    coarse = base.replace(dt=0.01, **{"noise.sample_time": 0.01})
+    assert math.isnan(aofstsm.config.tree.chattering_cutoff_of(coarse))
+    r = aofstsm.simulate(coarse)
+    assert np.all(np.isnan(r.metrics[:, HF]))
+    assert np.all(np.isfinite(r.metrics[:, met.METRIC_NAMES.index("rmse")]))
+    with pytest.raises(ConfigError, match="0.0 < value < 50.0"):
+        aofstsm.config.tree.validate(coarse.replace(**{"metrics.chattering_cutoff": 50.0}))
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ the number of joints comes from the plant (2 for ``two_link``, one per link for 
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
@@ -299,13 +300,15 @@ class MetricsConfig:
     ``transient``: the "after" metrics use t >= transient [s]. ``None`` (the default) means the
     paper's 1 s, shortened to T/2 for runs of T < 2 s so that a short run still has an "after"
     part (:func:`transient_of`); a value set by hand must be < T. ``chattering_cutoff``: the
-    cutoff f_c [Hz] of the ``chattering_hf`` metric's high-pass filter, 0 < f_c < 1/(2 dt).
+    cutoff f_c [Hz] of the ``chattering_hf`` metric's high-pass filter; ``None`` (the default)
+    means 50 Hz, or no such metric (NaN) for a plant step dt too coarse to resolve it
+    (:func:`chattering_cutoff_of`); a value set by hand must satisfy 0 < f_c < 1/(2 dt).
     """
 
     transient: float | None = None
     convergence_tol: float = 1.0e-2
     divergence_bound: float = 100.0
-    chattering_cutoff: float = 50.0
+    chattering_cutoff: float | None = None
 
 
 @dataclass(frozen=True)
@@ -768,7 +771,8 @@ def validate(config: RunConfig) -> RunConfig:
     _number("metrics.divergence_bound", mt.divergence_bound, low=0.0)
     # The high-pass filter runs at the plant step: its cutoff must lie below dt's Nyquist
     # frequency, where the bilinear transform's pre-warping tan(π f_c dt) is finite.
-    _number("metrics.chattering_cutoff", mt.chattering_cutoff, low=0.0, high=0.5 / dt)
+    if mt.chattering_cutoff is not None:
+        _number("metrics.chattering_cutoff", mt.chattering_cutoff, low=0.0, high=0.5 / dt)
 
     out = config.output
     if not isinstance(out.timeseries, bool):
@@ -808,6 +812,22 @@ def transient_of(config: RunConfig) -> float:
     if config.metrics.transient is not None:
         return float(config.metrics.transient)
     return min(PAPER_TRANSIENT, 0.5 * float(config.T))
+
+
+#: The ``chattering_hf`` filter's default cutoff [Hz] (docs/model.md §8).
+DEFAULT_CHATTERING_CUTOFF = 50.0
+
+
+def chattering_cutoff_of(config: RunConfig) -> float:
+    """The ``chattering_hf`` filter's cutoff [Hz]: ``metrics.chattering_cutoff``, or when it is
+    ``None`` 50 Hz where that lies below the plant step's Nyquist frequency 1/(2 dt), else NaN
+    (the metric reads NaN: a coarse dt cannot resolve 50 Hz, and the default must not refuse a
+    run that every other metric can score)."""
+    if config.metrics.chattering_cutoff is not None:
+        return float(config.metrics.chattering_cutoff)
+    if DEFAULT_CHATTERING_CUTOFF < 0.5 / float(config.dt):
+        return DEFAULT_CHATTERING_CUTOFF
+    return math.nan
 
 
 def _check_transient(transient: float, T: float) -> None:

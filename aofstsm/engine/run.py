@@ -266,7 +266,7 @@ def kernel_args(
         run_params[r, L.R_PAYLOAD_TIME] = c.plant.payload_time
         run_params[r, L.R_PULSE_START] = c.plant.pulse_start
         run_params[r, L.R_PULSE_END] = c.plant.pulse_start + c.plant.pulse_duration
-        run_params[r, L.R_CHATTERING_CUTOFF] = c.metrics.chattering_cutoff
+        run_params[r, L.R_CHATTERING_CUTOFF] = cfg.chattering_cutoff_of(c)
         run_ints[r, L.I_WINDOW] = budget.window_length(c)  # clamped to the steps
         run_ints[r, L.I_NOISE_HOLD] = int(round(c.noise.sample_time / c.dt))
         run_ints[r, L.I_SEED] = c.seed
