@@ -391,10 +391,12 @@ def test_every_reader_reads_a_mixed_sweep_dir_whole(tmp_path):
     duckdb = pytest.importorskip("duckdb")
     polars = pytest.importorskip("polars")
     common = ["T=0.2", "output=summary", f"hydra.sweep.dir={tmp_path}"]
-    # Basic launcher: an invalid job and a valid one; then a 3-joint grid (a launcher that
-    # records no grid came first) and a composition error into it.
+    # Basic launcher: an invalid job and a valid one; then a 3-joint grid and a composition
+    # error into it. Both launchers now record the grid's identity and refuse another grid, so
+    # the mixed directory is one from before grids were recorded: grid.json removed.
     cli("-m", "hydra/launcher=basic", "controller.beta=1.5,0.5", *common)
     three = ["plant=planar3", "trajectory=sines", "controller.N=[1.99,0.398,0.035]"]
+    (tmp_path / dataset.GRID).unlink()
     cli("-m", *three, "controller.beta=0.5,0.6", *common, "resume=true")
     cli("-m", *three, "controller.beta=abc,0.7", *common, "resume=true")
     parts = dataset.part_files(tmp_path)
