@@ -152,10 +152,10 @@ def compare(
     a, b : RunConfig
         The two sides (same horizon T). Each sample applies the same changes to both.
     rule : str, Rule or list of them
-        ``"tracking"``, ``"convergence"``, ``"chattering"`` (:data:`RULES`) or
-        :class:`aofstsm.study.claims.Rule` objects; each gives one row.
+        ``"tracking"``, ``"convergence"``, ``"chattering"`` (`RULES`) or
+        `aofstsm.study.claims.Rule` objects; each gives one row.
     factors : sequence of str, optional
-        Randomised factors, from :data:`FACTORS`. Default: ``("noise",)`` when either side has
+        Randomised factors, from `FACTORS`. Default: ``("noise",)`` when either side has
         measurement noise, else ``("initial_condition", "trajectory", "plant")``.
     seeds : int or sequence of int
         The number of paired samples (default 30), or the noise seeds themselves (then the
@@ -172,7 +172,7 @@ def compare(
     Returns
     -------
     pandas.DataFrame
-        One row per rule: the columns of ``claims.parquet`` (:data:`aofstsm.study.claims.COLUMNS`)
+        One row per rule: the columns of ``claims.parquet`` (`aofstsm.study.claims.COLUMNS`)
         and then the detail columns (probability of improvement and its CI, the precondition,
         the factors).
     """
