@@ -46,11 +46,11 @@ def read_until(proc, text: bytes, timeout=300) -> bytes:
     return seen
 
 
-def ctrl_c(proc, times: int, out_before: bytes):
-    """Ctrl-C ``times`` times, 1.5 s apart, once the compile notice is out; (rc, out, err)."""
+def ctrl_c(proc, times: int, out_before: bytes, wait: float = 1.5):
+    """Ctrl-C ``times`` times, ``wait`` s apart, once the compile notice is out; (rc, out, err)."""
     try:
         for _ in range(times):
-            time.sleep(1.5)  # well inside the 5-60 s cold compile
+            time.sleep(wait)  # inside the cold compile
             os.killpg(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=300)
     finally:
@@ -98,7 +98,9 @@ def test_ctrl_c_during_a_single_runs_compile_keeps_an_interrupted_row(tmp_path):
     root = tmp_path / "run"
     proc = start(tmp_path, *GRID[1:], f"hydra.run.dir={root}")
     seen = read_until(proc, b"compiling the simulation kernel")
-    rc, out, err = ctrl_c(proc, 1, seen)
+    # Soon after the notice: a single run's compile can end within 1.5 s of it (a precompile
+    # child may have started it before), and the 0.2 s run after it too.
+    rc, out, err = ctrl_c(proc, 1, seen, wait=0.2)
     assert rc == 130, err
     assert "Traceback" not in err
     (line,) = err.strip().splitlines()

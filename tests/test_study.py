@@ -25,6 +25,7 @@ PRESETS = [
     "claim1_search",
     "claim2_search",
     "puma560",
+    "stability",
     "claims",
 ]
 SHORT = ["T=1.2"]  # past the 1 s transient, so "after" metrics exist

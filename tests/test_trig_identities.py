@@ -180,14 +180,16 @@ def test_sig_special_exponents_and_the_general_pow():
 def test_super_twisting_shares_one_square_root():
     # The torque and eq. 34's update from one sqrt|s| equal the law written with sig(s)^{1/2}
     # and its own sqrt (docs/model.md §6), bit for bit.
-    p = np.array([0.1, 60.0, 20.0, 10.0, 0.1, 2.0, 2.0, 2.0, 0.8, 2.0, 0.01])
+    # The last entry is the anti-windup switch (off: η integrates every sample).
+    p = np.array([0.1, 60.0, 20.0, 10.0, 0.1, 2.0, 2.0, 2.0, 0.8, 2.0, 0.01, 0.0])
     rng = np.random.default_rng(6)
     for _ in range(RNG_POINTS):
         e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der = rng.normal(0.0, 1.0, 7)
         eta0 = rng.normal()
-        state = np.array([eta0, 2.0, 1.5, 1.0])
+        state = np.array([eta0, 2.0, 1.5, 1.0, 0.0])  # η, ς̂ (3), the last command
+        tau_prev = rng.normal()
         tau, s = aofstsm_controller.super_twisting(
-            p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, 1e-3, True
+            p, state, e, edot, q_hat, qdot_hat, qd_ddot, d_int, d_der, tau_prev, 1e-3, True
         )
         s_ref = edot + p[0] * d_int + p[1] * e
         xi = np.array([1.0, abs(q_hat), qdot_hat * qdot_hat])
