@@ -318,3 +318,84 @@ def test_sensitivity_counts_the_verdicts_a_threshold_flips():
     assert sens.loc[("bound", 1e-2), "flipped"] == 0
     assert sens.loc[("metrics.convergence_tol", 0.02), "flipped"] == 1
     assert sens.loc[("metrics.convergence_tol", 0.02), "does_not_hold"] == 1
+
+
+# ----------------------------------------------------------------------------------------------
+# Which chattering metric decides (docs/model.md §8–§9)
+# ----------------------------------------------------------------------------------------------
+
+
+def _torque_metrics(tau, h, transient, fc):
+    """TV per second and ``chattering_hf`` of a torque array ``tau`` (steps, n) through the
+    jitted accumulate/finalize the kernel calls, with the tracking error at 0."""
+    from aofstsm import metrics as met
+
+    steps, n = tau.shape
+    acc = np.empty((n, met.N_ACC))
+    met.reset(acc)
+    hp = met.highpass_coeffs(fc, h)
+    e = np.zeros(n)
+    for k in range(steps):
+        met.accumulate(acc, k, k * h, h, e, np.ascontiguousarray(tau[k]), transient, 0.01, hp)
+    out = np.empty((n, met.N_METRICS))
+    met.finalize(acc, steps, h, (steps - 1) * h, out, False, steps)
+    return out[:, met.METRIC_NAMES.index("chattering")], out[
+        :, met.METRIC_NAMES.index("chattering_hf")
+    ]
+
+
+def _chattering_rules():
+    """Every chattering rule the claims study decides (conf/experiment/claims.yaml), and the
+    one a user names by word in aofstsm.compare."""
+    from aofstsm.study import compare as cp
+    from aofstsm.study.definitions import study_settings
+
+    rules = {r for c in cp.comparisons(study_settings("claims")) for r in c.rules}
+    chat = [r for r in rules if "chatter" in r.statement]
+    assert chat, "the claims study has chattering rules (claims 2 and 3)"
+    return [*chat, cp.RULES["chattering"]]
+
+
+def test_chattering_verdict_follows_the_high_frequency_rms_not_the_total_variation():
+    """Paired runs at matched tracking: ``slow`` swings its torque by ±50 N·m at 5 Hz (a
+    low-frequency limit cycle), ``fast`` chatters by ±1 N·m at 200 Hz around a constant. The
+    total variation per second says the slow run chatters more (4 A f: 1000 against 800 N·m/s);
+    the RMS above the 50 Hz cutoff says the fast one does (≈ A (f/f_c)² / √2 = 0.35 against
+    ≈ A / √2 = 0.7 N·m). The claims' rules decide on the latter: "slow chatters less" holds."""
+    h, transient, fc, n = 1e-3, 1.0, 50.0, 12
+    t = np.arange(2001) * h
+    rng = np.random.default_rng(3)
+    slow, fast = [], []
+    for _ in range(n):
+        scale, phase = rng.uniform(0.95, 1.05), rng.uniform(0, 2 * np.pi)
+        tau = np.stack(
+            [
+                50.0 * scale * np.sin(2 * np.pi * 5.0 * t + phase),
+                10.0 + 1.0 * scale * np.sin(2 * np.pi * 200.0 * t + phase),
+            ],
+            axis=1,
+        )
+        tv, hf = _torque_metrics(tau, h, transient, fc)
+        slow.append((tv[0], hf[0]))
+        fast.append((tv[1], hf[1]))
+    slow, fast = np.array(slow), np.array(fast)
+    assert np.all(slow[:, 0] > fast[:, 0])  # the total variation: slow "chatters more"
+    assert np.all(slow[:, 1] < fast[:, 1])  # the high-frequency RMS: fast chatters more
+    track = 1e-3 * (1 + 0.01 * np.arange(n))
+
+    def frame(values):
+        return pd.DataFrame(
+            {
+                "status": ["ok"] * n,
+                "chattering": values[:, 0],
+                "chattering_hf": values[:, 1],
+                "rmse_after": track,
+            }
+        )
+
+    for rule in _chattering_rules():
+        assert rule.metric == "chattering_hf" and rule.precondition == "matched"
+        assert decide_one(rule, frame(slow), frame(fast))["verdict"] == "holds"
+        # the same rule on the total variation would say the opposite
+        tv_rule = cl.Rule(rule.claim, "chattering", precondition="matched")
+        assert decide_one(tv_rule, frame(slow), frame(fast))["verdict"] == "does_not_hold"

@@ -59,11 +59,14 @@ RULES = {
         censored=True,
         statement="a converges sooner (every joint within the convergence tolerance)",
     ),
+    # Chattering is decided on the torque's high-frequency RMS (chattering_hf, docs/model.md
+    # §8-§9), not on its total variation, which also counts the nominal torque's swings and
+    # low-frequency limit cycles.
     "chattering": cl.Rule(
         "chattering",
-        "chattering",
+        "chattering_hf",
         precondition="matched",
-        statement="a chatters less at matched tracking",
+        statement="a chatters less at matched tracking (high-frequency torque RMS)",
     ),
 }
 
@@ -312,7 +315,7 @@ def claim_runs(name: str, settings: dict, base: tuple[str, ...]) -> list[tuple]:
 
     n = int(settings.get("samples", N_SAMPLES))
     seed = int(settings.get("seed", 0))
-    runs, seen = [], set()
+    runs, seen, limits = [], set(), {}
     for comp in comparisons(settings):
         for side, ov in (("a", comp.a_overrides), ("b", comp.b_overrides)):
             key = comp.key(side)
@@ -329,12 +332,13 @@ def claim_runs(name: str, settings: dict, base: tuple[str, ...]) -> list[tuple]:
                 )
             for threshold, value in _reruns(settings, comp, config):
                 for i, s in enumerate(samples):
+                    sample = config.replace(**s)
                     runs.append(
                         (
                             f"{key}, sample {i}, {threshold}={value:g}",
                             key,
                             overrides,
-                            config.replace(**s, **{threshold: value}),
+                            sample.replace(**_moved(threshold, value, sample, limits)),
                             f"{threshold}={value:g}",
                             i,
                         )
@@ -342,11 +346,36 @@ def claim_runs(name: str, settings: dict, base: tuple[str, ...]) -> list[tuple]:
     return runs
 
 
+#: The torque limit's rerun: ``torque_limit`` = v runs the samples with ``actuator=limited`` at
+#: v × the arm's rule, :data:`TORQUE_FACTOR` × the peak inverse-dynamics torque of the sample's
+#: own plant and trajectory (:func:`aofstsm.tuning.convergence.torque_limits`); the study itself
+#: runs the ideal actuator (no limit).
+TORQUE_LIMIT = "torque_limit"
+TORQUE_FACTOR = 2.0
+#: Instants over [0, T] at which the rule reads the inverse dynamics (the samples' sines are at
+#: most 4 rad/s: 20 ms steps over T = 10 s put the peak within 0.01 %).
+TORQUE_SAMPLES = 501
+
+
+def _moved(threshold: str, value: float, sample: RunConfig, limits: dict) -> dict:
+    """The dotted-path changes of a rerun of ``sample`` at ``threshold`` = ``value``."""
+    if threshold != TORQUE_LIMIT:
+        return {threshold: value}
+    from aofstsm.tuning.convergence import torque_limits
+
+    key = repr((sample.plant, sample.trajectory, sample.T))
+    if key not in limits:  # the sides share their draws: one evaluation per plant and reference
+        limits[key] = np.asarray(torque_limits(sample, TORQUE_FACTOR, TORQUE_SAMPLES))
+    return {"actuator.kind": "limited", "actuator.tau_max": tuple(value * limits[key])}
+
+
 #: Thresholds read inside the kernel (the metrics accumulate there): moving them means running
 #: the samples again. Which rules each one changes decides which comparisons rerun.
 RERUN_METRICS = {
     "metrics.convergence_tol": ("convergence_time",),
-    "metrics.transient": ("rmse_after", "max_abs_e_after"),
+    "metrics.transient": ("rmse_after", "max_abs_e_after", "chattering_hf"),
+    "metrics.chattering_cutoff": ("chattering_hf",),
+    TORQUE_LIMIT: ("",),  # a saturation moves every metric: every comparison runs again
 }
 
 
@@ -363,10 +392,37 @@ def _reruns(settings: dict, comp: Comparison, config: RunConfig):
         if not any(r.metric.startswith(reads) or r.tracking.startswith(reads) for r in comp.rules):
             continue
         for v in values:
+            if not (isinstance(v, int | float) and not isinstance(v, bool) and v > 0):
+                raise ConfigError(f"study.reruns.{threshold}", v, "a number > 0")
             if threshold == "metrics.transient" and not float(v) < config.T:
                 continue  # no "after" part: this level does not exist for the run
+            if threshold == "metrics.chattering_cutoff" and not float(v) < 0.5 / config.dt:
+                raise ConfigError(
+                    f"study.reruns.{threshold}",
+                    v,
+                    f"below the step's Nyquist {0.5 / config.dt:g} Hz",
+                )
             out.append((threshold, float(v)))
     return out
+
+
+def with_horizon(settings: dict, runs) -> dict:
+    """``settings`` with what deciding the claims reads from the runs (``runs``: the
+    :class:`~aofstsm.study.definitions.StudyRun` list of :func:`claim_runs`): ``T_horizon``,
+    the horizon at which a convergence time is censored, and ``study_values``, the study's own
+    value of each threshold a rerun moves (the figure and the table mark them)."""
+    from aofstsm.config.tree import chattering_cutoff_of, transient_of
+
+    main = next(r.config for r in runs if r.axis == "sample")
+    return {
+        **settings,
+        "T_horizon": float(main.T),
+        "study_values": {
+            "metrics.convergence_tol": main.metrics.convergence_tol,
+            "metrics.transient": transient_of(main),
+            "metrics.chattering_cutoff": chattering_cutoff_of(main),
+        },
+    }
 
 
 def evaluate(
@@ -451,6 +507,8 @@ def sensitivity(
     rerun = sorted({a for a in table.loc[table["experiment"] == experiment, "axis"]} - {"sample"})
     base_counts = base["verdict"].value_counts()
     for threshold in dict.fromkeys(a.partition("=")[0] for a in rerun):  # the study's own value
+        if threshold not in settings.get("study_values", {}):
+            continue  # the torque limit: the study runs the ideal actuator, no value to mark
         rows.append(
             {
                 "threshold": threshold,
@@ -585,12 +643,16 @@ def draw_claims(frame: pd.DataFrame, sens: pd.DataFrame, out: Path, name: str) -
         "band": "matched-tracking band (× the better side)",
         "metrics.convergence_tol": "convergence tolerance [rad]",
         "metrics.transient": "transient [s] (start of the 'after' metrics)",
+        "metrics.chattering_cutoff": "chattering_hf cutoff [Hz]",
+        TORQUE_LIMIT: f"torque limit (× the arm's rule, {TORQUE_FACTOR:g} × peak τ_ID)",
     }
     for ax, (threshold, g) in zip(
         np.atleast_1d(axes), sens.groupby("threshold", sort=False), strict=True
     ):
         ax.plot(g["value"], g["flipped"], "o-", label="verdicts flipped")
-        ax.axvline(float(g["study_value"].iloc[0]), color="k", lw=0.8, ls="--", label="study value")
+        study = float(g["study_value"].iloc[0])
+        if math.isfinite(study):  # the torque limit's study value is no limit (ideal actuator)
+            ax.axvline(study, color="k", lw=0.8, ls="--", label="study value")
         ax.set_xscale("log")
         ax.set_xlabel(labels.get(threshold, threshold))
         ax.set_ylabel(f"verdicts flipped (of {int(g['verdicts'].iloc[0])})")

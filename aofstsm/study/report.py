@@ -37,7 +37,8 @@ def figure_lines(table: pd.DataFrame, experiment: str) -> list[str]:
             f"- {label}: {row['status']}, RMSE after 1 s joint 1 / joint 2 = "
             f"{_fmt(row['rmse_after_j1'])} / {_fmt(row['rmse_after_j2'])} rad, convergence time "
             f"(|e| < 0.01 rad) joint 1 / joint 2 = {_fmt(row['convergence_time_j1'])} / "
-            f"{_fmt(row['convergence_time_j2'])} s, chattering {_fmt(row['chattering'])} N·m/s, "
+            f"{_fmt(row['convergence_time_j2'])} s, chattering: high-frequency torque RMS "
+            f"{_fmt(row['chattering_hf'])} N·m, total variation {_fmt(row['chattering'])} N·m/s, "
             f"peak torque {_fmt(row['peak_torque'])} N·m"
         )
     return lines
@@ -57,22 +58,26 @@ def claim1_margin(table: pd.DataFrame, experiment="fig2_beta") -> str:
     )
 
 
-def _single(a_val, b_val, a_ok, b_ok, censored=False):
-    """One pair's outcome in words, failures first (the rules of model §9 for n = 1)."""
+def _single(a_val, b_val, a_ok, b_ok, censored=False, names=("a", "b")):
+    """One pair's outcome in words, failures first (the rules of model §9 for n = 1); ``names``:
+    the two sides' display names."""
     if not (a_ok and b_ok):
         return "failure: " + " and ".join(
-            side for side, ok in (("AOFSTSM", a_ok), ("FONFTSM", b_ok)) if not ok
+            side for side, ok in zip(names, (a_ok, b_ok), strict=True) if not ok
         )
     if censored and not (np.isfinite(a_val) or np.isfinite(b_val)):
         return "both never converge: undecided"
     o = int(cl.outcome([a_val], [b_val])[0])
-    return {1: "AOFSTSM", -1: "FONFTSM", 0: "neither"}[o]
+    return {1: names[0], -1: names[1], 0: "neither"}[o]
 
 
 def claim2_search(table: pd.DataFrame, band: float = 2.0, bound: float = 1.0e-2) -> list[str]:
     """The ``claim2_search`` sweep: one pair of single runs per setting (n = 1, so no verdict;
     the rules' logic tells who converges sooner and whether chattering may be compared)."""
+    from aofstsm.family import label
+
     search = _rows(table, "claim2_search")
+    names = (label("controller", "aofstsm"), label("controller", "fonftsm"))
     lines = []
     for (N, definition, fb), g in search.groupby(["N", "definition", "feedback"], sort=False):
         g = g.set_index("controller")
@@ -81,20 +86,22 @@ def claim2_search(table: pd.DataFrame, band: float = 2.0, bound: float = 1.0e-2)
         a, b = g.loc["aofstsm"], g.loc["fonftsm"]
         ok_a, ok_b = a["status"] == "ok", b["status"] == "ok"
         conv = [
-            _single(a[f"convergence_time_j{j}"], b[f"convergence_time_j{j}"], ok_a, ok_b, True)
+            _single(
+                a[f"convergence_time_j{j}"], b[f"convergence_time_j{j}"], ok_a, ok_b, True, names
+            )
             for j in (1, 2)
         ]
         ra, rb = float(a["rmse_after"]), float(b["rmse_after"])
         matched = ok_a and ok_b and max(ra, rb) <= min(bound, band * min(ra, rb))
         chat = (
-            _single(a["chattering"], b["chattering"], ok_a, ok_b)
+            _single(a["chattering_hf"], b["chattering_hf"], ok_a, ok_b, names=names)
             if matched
             else f"not comparable (RMSE after 1 s {_fmt(ra)} vs {_fmt(rb)} rad: not both "
             f"below {bound:g} rad and within {band:g}×)"
         )
         lines.append(
             f"- N = {N}, {definition}, {fb}: sooner on joint 1 / 2: {conv[0]} / {conv[1]}; "
-            f"less chattering: {chat}"
+            f"less chattering (high-frequency torque RMS): {chat}"
         )
     return lines
 
@@ -102,7 +109,16 @@ def claim2_search(table: pd.DataFrame, band: float = 2.0, bound: float = 1.0e-2)
 def interpretations(table: pd.DataFrame) -> str:
     t = _rows(table, "interpretations")
     return markdown_table(
-        t, ["label", "status", "rmse_after_j1", "rmse_after_j2", "chattering", "peak_torque"]
+        t,
+        [
+            "label",
+            "status",
+            "rmse_after_j1",
+            "rmse_after_j2",
+            "chattering",
+            "chattering_hf",
+            "peak_torque",
+        ],
     )
 
 
@@ -122,11 +138,26 @@ def _n_paragraph(table: pd.DataFrame) -> str:
     )
 
 
+#: Studies of their own that the paper's report has a section for: run apart
+#: (``aofstsm experiment=<name>``), their section is filled by :func:`fill_standalone`
+#: (``python experiments/paper.py`` does it for the README).
+STANDALONE = ("robustness", "stability")
+
+
+def _standalone(name: str) -> str:
+    return (
+        f"Not part of `aofstsm experiment=paper`: a study of its own, `aofstsm "
+        f"experiment={name}` (`python experiments/{name}.py`). `python experiments/paper.py` "
+        "runs it after the paper and fills this section from its table.\n"
+    )
+
+
 def robustness(table: pd.DataFrame) -> str:
     """Mean [95 % bootstrap CI] over the seeds per point (:mod:`aofstsm.study.robustness`)."""
     from aofstsm.study import robustness as rb
 
-    return rb.markdown(_rows(table, "robustness"))
+    t = _rows(table, "robustness")
+    return _standalone("robustness") if t.empty else rb.markdown(t)
 
 
 def stability_section(table: pd.DataFrame) -> str:
@@ -136,8 +167,21 @@ def stability_section(table: pd.DataFrame) -> str:
 
     t = _rows(table, "stability")
     if t.empty:
-        return "(not run)\n"
+        return _standalone("stability")
     return sm.markdown(t, study_settings("stability")["maps"])
+
+
+def fill_standalone(report: str, name: str, table: pd.DataFrame, figures: dict) -> str:
+    """``report`` (the paper's REPORT.md text) with the section of study ``name`` (one of
+    :data:`STANDALONE`), run on its own, filled from that run's ``table`` and ``figures``
+    (stem → path, relative to the report's folder)."""
+    if name not in STANDALONE:
+        raise ValueError(f"name = {name!r} is not allowed: one of {STANDALONE}")
+    if _standalone(name) not in report:
+        raise ValueError(f"the report has no section waiting for study {name!r}")
+    section = robustness(table) if name == "robustness" else stability_section(table)
+    section += "".join(f"\n![{stem}]({path})\n" for stem, path in figures.items())
+    return report.replace(_standalone(name), section)
 
 
 def puma(table: pd.DataFrame) -> str:
@@ -153,6 +197,7 @@ def puma(table: pd.DataFrame) -> str:
             "max_abs_e_after",
             "convergence_time",
             "chattering",
+            "chattering_hf",
             "peak_torque",
         ],
     )
@@ -167,8 +212,8 @@ PRINTED_INTENDED = (
 #: The claim (and metric) each figure group illustrates, in the claims table.
 FIGURE_CLAIMS = {
     "fig2": ("1", "rmse_after"),
-    "figs3_5": ("2", "chattering"),
-    "figs6_8": ("3", "chattering"),
+    "figs3_5": ("2", "chattering_hf"),
+    "figs6_8": ("3", "chattering_hf"),
 }
 #: "On the reference at the scale of the paper's figures": RMSE after 1 s on every joint [rad].
 PICTURE_TOL = 0.01
@@ -353,9 +398,11 @@ def verdicts_section(claims: pd.DataFrame | None, figures: dict | None = None) -
         f"side failed a run, the Holm-adjusted Wilcoxon p-value is below {cl.ALPHA:g} and the 95 % "
         "bootstrap CI of the effect lies on a's side; `does_not_hold` when the evidence lies on "
         "b's side; `undecided` otherwise. Effects: a / b (geometric mean) for ratios, a − b "
-        "(mean, censored times at T) for convergence times. The factors randomised per sample: "
-        + "; ".join(f"`{f}`" for f in factors)
-        + ".",
+        "(mean, censored times at T) for convergence times. Chattering is decided on "
+        "`chattering_hf`, the RMS of the applied torque above the cutoff (docs/model.md §8): "
+        "the total variation (`chattering`) also counts the nominal torque's swings and "
+        "low-frequency limit cycles, so it stays a reported column of the tables and decides "
+        "nothing. The factors randomised per sample: " + "; ".join(f"`{f}`" for f in factors) + ".",
         "",
     ]
     for claim, g in claims.groupby("claim", sort=False):

@@ -23,6 +23,7 @@ MD_COLUMNS = (
     "convergence_time_j1",
     "convergence_time_j2",
     "chattering",
+    "chattering_hf",
     "control_effort",
     "peak_torque",
 )
@@ -49,6 +50,7 @@ TABLE_METRICS = (
     "max_abs_e_after",
     "convergence_time",
     "chattering",
+    "chattering_hf",
     "control_effort",
     "peak_torque",
 )
@@ -124,7 +126,7 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
         for m in TABLE_METRICS:
             row[m] = overall[m]
         for j in range(res.metrics.shape[0]):
-            for m in ("rmse_after", "convergence_time", "chattering"):
+            for m in ("rmse_after", "convergence_time", "chattering", "chattering_hf"):
                 row[f"{m}_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index(m)])
             row[f"sliding_margin_j{j + 1}"] = np.nan if margin is None else margin[j]
         for j, fraction in enumerate(_power_above(res)):

@@ -43,7 +43,7 @@ study:
            statement: "converges sooner than FONFTSM (joint 1)"}
         - {claim: "2", metric: convergence_time_j2, effect: difference, censored: true,
            statement: "converges sooner than FONFTSM (joint 2)"}
-        - {claim: "2", metric: chattering, precondition: matched,
+        - {claim: "2", metric: chattering_hf, precondition: matched,
            statement: "chatters less than FONFTSM at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "tracks better than FONFTSM (the conclusion)"}
@@ -57,7 +57,7 @@ study:
       a: {"AOFSTSM (SF)": [controller=aofstsm, observer=state, noise=paper]}
       b: {"FONFTSM (SF)": [controller=fonftsm, observer=state, noise=paper]}
       rules: &noisy
-        - {claim: "3", metric: chattering, precondition: matched,
+        - {claim: "3", metric: chattering_hf, precondition: matched,
            statement: "under noise chatters less than FONFTSM at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "under noise tracks better than FONFTSM (the conclusion's robustness)"}

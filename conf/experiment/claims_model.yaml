@@ -33,7 +33,7 @@ study:
            statement: "converges sooner than the comparator (joint 1)"}
         - {claim: "2", metric: convergence_time_j2, effect: difference, censored: true,
            statement: "converges sooner than the comparator (joint 2)"}
-        - {claim: "2", metric: chattering, precondition: matched,
+        - {claim: "2", metric: chattering_hf, precondition: matched,
            statement: "chatters less than the comparator at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "tracks better than the comparator (the conclusion)"}
@@ -42,7 +42,7 @@ study:
       a: {"AOFSTSM (SF)": [controller=aofstsm, observer=state, noise=paper]}
       b: {"FONFTSM-NS (SF)": [controller=fonftsm_ns, observer=state, noise=paper]}
       rules: &noisy
-        - {claim: "3", metric: chattering, precondition: matched,
+        - {claim: "3", metric: chattering_hf, precondition: matched,
            statement: "under noise chatters less than the comparator at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "under noise tracks better than the comparator"}

@@ -58,7 +58,7 @@ study:
            statement: "converges sooner than the comparator on the rig (joint 1)"}
         - {claim: "2", metric: convergence_time_j2, effect: difference, censored: true,
            statement: "converges sooner than the comparator on the rig (joint 2)"}
-        - {claim: "2", metric: chattering, precondition: matched,
+        - {claim: "2", metric: chattering_hf, precondition: matched,
            statement: "chatters less than the comparator on the rig at matched tracking"}
         - {claim: "C", metric: rmse_after, precondition: tracks,
            statement: "tracks better than the comparator on the rig"}
