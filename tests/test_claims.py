@@ -399,3 +399,60 @@ def test_chattering_verdict_follows_the_high_frequency_rms_not_the_total_variati
         # the same rule on the total variation would say the opposite
         tv_rule = cl.Rule(rule.claim, "chattering", precondition="matched")
         assert decide_one(tv_rule, frame(slow), frame(fast))["verdict"] == "does_not_hold"
+
+
+def test_torque_limit_and_cutoff_reruns_are_the_stated_settings():
+    """``torque_limit`` = v reruns each sample with ``actuator=limited`` at v × 2 × the peak
+    inverse-dynamics torque of that sample's own plant and trajectory; a cutoff rerun only the
+    comparisons whose rules read ``chattering_hf``; a bad value is refused naming the field."""
+    from aofstsm.config.tree import ConfigError
+    from aofstsm.study import compare as cp
+    from aofstsm.tuning.convergence import torque_limits
+
+    def settings(rules, reruns):
+        return {
+            "samples": 3,
+            "reruns": reruns,
+            "comparisons": [
+                {
+                    "case": "c",
+                    "factors": ["initial_condition", "trajectory", "plant"],
+                    "a": {"A": ["controller=aofstsm"]},
+                    "b": {"B": ["controller=fonftsm"]},
+                    "rules": rules,
+                }
+            ],
+        }
+
+    chat = [{"claim": "2", "metric": "chattering_hf", "precondition": "matched"}]
+    runs = cp.claim_runs(
+        "x",
+        settings(chat, {"torque_limit": [0.5, 2.0], "metrics.chattering_cutoff": [100.0]}),
+        ("T=1.2",),
+    )
+    samples = {(r[1], r[5]): r[3] for r in runs if r[4] == "sample"}
+    assert len(samples) == 6 and all(c.actuator.kind == "ideal" for c in samples.values())
+    for _label, case, _, config, axis, i in runs:
+        base = samples[(case, i)]
+        if axis.startswith("torque_limit="):
+            v = float(axis.partition("=")[2])
+            assert config.actuator.kind == "limited"
+            np.testing.assert_allclose(
+                config.actuator.tau_max, v * np.asarray(torque_limits(base, 2.0, 2001)), rtol=1e-3
+            )
+            assert config.replace(**{"actuator.kind": "ideal", "actuator.tau_max": None}) == base
+        elif axis != "sample":
+            assert (
+                axis == "metrics.chattering_cutoff=100" and config.metrics.chattering_cutoff == 100
+            )
+    # the perturbed plants differ per sample, so their limits do
+    limits = {r[3].actuator.tau_max for r in runs if r[4] == "torque_limit=2"}
+    assert len(limits) == 3
+    # a cutoff moves no rule on the RMSE: that comparison does not rerun
+    track = [{"claim": "1", "metric": "rmse_after", "precondition": "tracks"}]
+    runs = cp.claim_runs("x", settings(track, {"metrics.chattering_cutoff": [100.0]}), ("T=1.2",))
+    assert {r[4] for r in runs} == {"sample"}
+    with pytest.raises(ConfigError, match="study.reruns.metrics.chattering_cutoff"):
+        cp.claim_runs("x", settings(chat, {"metrics.chattering_cutoff": [600.0]}), ("T=1.2",))
+    with pytest.raises(ConfigError, match="study.reruns.torque_limit"):
+        cp.claim_runs("x", settings(chat, {"torque_limit": [0.0]}), ("T=1.2",))

@@ -17,6 +17,7 @@ from aofstsm.study.compare import (
     draw_claims,
     evaluate,
     sensitivity,
+    with_horizon,
     write_claims,
 )
 from aofstsm.study.tables import metrics_table
@@ -34,7 +35,7 @@ def run(
 ):
     """Run a claims study: every side's paired samples in one batch, then ``table.parquet``,
     ``claims.parquet``, ``claims_detail.parquet``, ``sensitivity.parquet`` and figures."""
-    from aofstsm.config.tree import transient_of, validate
+    from aofstsm.config.tree import validate
     from aofstsm.engine.run import simulate_batch
     from aofstsm.study.definitions import expand_study
     from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
@@ -50,15 +51,7 @@ def run(
     wall = time.perf_counter() - start
     log(f"{name}: {len(runs)} runs in {wall:.2f} s ({sum(r.diverged for r in batch)} diverged)")
     table = metrics_table(name, runs, batch)
-    main = next(r.config for r in runs if r.axis == "sample")
-    settings = {
-        **settings,
-        "T_horizon": float(main.T),
-        "study_values": {
-            "metrics.convergence_tol": main.metrics.convergence_tol,
-            "metrics.transient": transient_of(main),
-        },
-    }
+    settings = with_horizon(settings, runs)
     frame = evaluate(table, settings, name)
     sens = sensitivity(table, settings, name, frame)
     meta = {
