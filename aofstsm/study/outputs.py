@@ -19,12 +19,16 @@ from aofstsm.results import store as dataset
 
 @dataclass
 class StudyOutcome:
-    """What a study produced: its table and the files it wrote."""
+    """What a study produced: its table and the files it wrote. ``runs`` and ``diverged``: how
+    many runs it simulated and how many of them diverged, where its table does not hold every
+    run (the realism study's table holds its claims part's); ``None``: the table's rows."""
 
     name: str
     table: pd.DataFrame
     files: list[Path] = field(default_factory=list)
     children: list[StudyOutcome] = field(default_factory=list)
+    runs: int | None = None
+    diverged: int | None = None
 
 
 def write_parquet(frame: pd.DataFrame, path: Path, metadata: dict | None = None) -> Path:

@@ -381,9 +381,15 @@ def chattering_tables(runs, results, window: float) -> tuple[pd.DataFrame, pd.Da
 
 
 def _claims_part(name, settings, overrides, rig, out, threads, memory_budget, log):
-    from aofstsm.config.tree import transient_of, validate
+    from aofstsm.config.tree import validate
     from aofstsm.engine.run import simulate_batch
-    from aofstsm.study.compare import claim_runs, claims_markdown, evaluate, write_claims
+    from aofstsm.study.compare import (
+        claim_runs,
+        claims_markdown,
+        evaluate,
+        with_horizon,
+        write_claims,
+    )
     from aofstsm.study.definitions import StudyRun
     from aofstsm.study.outputs import write_parquet, write_text
     from aofstsm.study.tables import metrics_table
@@ -398,15 +404,7 @@ def _claims_part(name, settings, overrides, rig, out, threads, memory_budget, lo
         f"({sum(r.diverged for r in batch)} diverged)"
     )
     table = metrics_table(name, runs, batch)
-    main = next(r.config for r in runs if r.axis == "sample")
-    settings = {
-        **settings,
-        "T_horizon": float(main.T),
-        "study_values": {
-            "metrics.convergence_tol": main.metrics.convergence_tol,
-            "metrics.transient": transient_of(main),
-        },
-    }
+    settings = with_horizon(settings, runs)
     frame = evaluate(table, settings, name)
     meta = {"study": name, "overrides": list(overrides), "rig": list(rig)}
     files = [
@@ -520,7 +518,7 @@ def run(
     )
     files += claim_files
 
-    events = pd.DataFrame()
+    events, ev = pd.DataFrame(), []
     if ev_runs:
         t0 = time.perf_counter()
         ev = simulate_batch([c for *_, c in ev_runs], threads=threads, memory_budget=memory_budget)
@@ -535,7 +533,10 @@ def run(
         amplitudes, slopes, claims, events, rig, command, time.perf_counter() - start, pngs
     )
     files.append(write_text(text, out / "REPORT.md"))
-    outcome = StudyOutcome(name, table, files)
+    diverged = sum(r.diverged for r in (*chat, *ev)) + int((table["status"] != "ok").sum())
+    outcome = StudyOutcome(
+        name, table, files, runs=len(chat_runs) + len(table) + len(ev_runs), diverged=diverged
+    )
     outcome.claims = claims
     return outcome
 

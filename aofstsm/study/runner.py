@@ -254,10 +254,11 @@ def run_study_job(
         sys.exit(1)
     out(ready_line(ensure_compiled()))
     table = outcome.table
-    out(
-        f"study {name}: {len(table)} runs, {int((table['status'] != 'ok').sum())} diverged, "
-        f"{time.perf_counter() - start:.1f} s"
+    runs = len(table) if outcome.runs is None else outcome.runs
+    diverged = (
+        int((table["status"] != "ok").sum()) if outcome.diverged is None else outcome.diverged
     )
+    out(f"study {name}: {runs} runs, {diverged} diverged, {time.perf_counter() - start:.1f} s")
     report = Path(output_dir) / "REPORT.md"
     if report.exists():
         out(f"report: {report}")
