@@ -20,18 +20,18 @@ PRESETS = [
     "fig2_beta_matched",
     "figs3_5_matched",
     "figs6_8_matched",
-    "robustness",
     "interpretations",
     "claim1_search",
     "claim2_search",
     "puma560",
-    "stability",
     "claims",
 ]
+#: Studies of their own that the paper's report has a section for (not in its include).
+STANDALONE = ["robustness", "stability"]
 SHORT = ["T=1.2"]  # past the 1 s transient, so "after" metrics exist
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PRESETS + STANDALONE)
 def test_every_preset_composes_to_valid_runs(name):
     runs = expand_study(name, SHORT)
     assert runs and all(r.config.T == 1.2 for r in runs)
@@ -121,8 +121,8 @@ def test_paper_study_writes_every_file(paper_run):
         series = load(out / name, "timeseries")
         assert series["run_id"].nunique() == len(summary)
         assert list((out / name).glob("*.png")) and list((out / name).glob("*.pdf"))
-    assert (out / "robustness" / "robustness_robustness.png").exists()
     assert (out / "REPORT.md").exists() and (out / "table.md").exists()
+    assert not any((out / name).exists() for name in STANDALONE)  # studies of their own
     assert not list(out.rglob("*.tmp"))
 
 
@@ -259,7 +259,7 @@ def _chatter_claims(printed: str, intended: str) -> pd.DataFrame:
         [
             {
                 "claim": "2",
-                "metric": "chattering",
+                "metric": "chattering_hf",
                 "case": f"{setting}, {fb}, no noise",
                 "a": f"AOFSTSM ({fb})",
                 "b": f"FONFTSM ({fb})",
@@ -293,3 +293,20 @@ def test_figure_workers_must_be_a_count(workers, tmp_path):
     with pytest.raises(ValueError, match="figure_workers"):
         run_study("figs3_5_clean", SHORT, tmp_path, figure_workers=workers)
     assert not any(tmp_path.iterdir())  # refused before anything was written
+
+
+def test_report_leaves_the_standalone_studies_a_section_to_fill(paper_run):
+    """The robustness sweep and the stability maps run on their own: the paper's REPORT.md says
+    how, and fill_standalone puts a run's section there (experiments/paper.py's README)."""
+    from aofstsm.study.report import fill_standalone
+
+    out, _, _ = paper_run
+    report = (out / "REPORT.md").read_text()
+    for name in STANDALONE:
+        assert f"`aofstsm experiment={name}`" in report
+    filled = fill_standalone(report, "robustness", pd.DataFrame({"experiment": []}), {"f": "x.png"})
+    assert "![f](x.png)" in filled and "`aofstsm experiment=stability`" in filled
+    with pytest.raises(ValueError, match="no section waiting"):
+        fill_standalone(filled.replace("experiment=stability`", "x"), "stability", None, {})
+    with pytest.raises(ValueError, match="one of"):
+        fill_standalone(report, "claims", pd.DataFrame(), {})

@@ -23,6 +23,12 @@ from aofstsm.study.compare import (
 from aofstsm.study.tables import metrics_table
 
 
+def run_overrides(overrides) -> tuple[str, ...]:
+    """The overrides a claims study expands its runs with (the user's, without time series):
+    a study with parts plans its kernels over the same expansion, so it is made once."""
+    return (*overrides, "output.timeseries=false")
+
+
 def run(
     name: str,
     settings: dict,
@@ -41,7 +47,7 @@ def run(
     from aofstsm.study.outputs import StudyOutcome, write_parquet, write_text
 
     out = Path(output_dir)
-    overrides = (*overrides, "output.timeseries=false")
+    overrides = run_overrides(overrides)
     runs = expand_study(name, overrides)
     configs = [validate(r.config) for r in runs]
     if before_compile is not None:
@@ -50,7 +56,7 @@ def run(
     batch = simulate_batch(configs, threads=threads, memory_budget=memory_budget)
     wall = time.perf_counter() - start
     log(f"{name}: {len(runs)} runs in {wall:.2f} s ({sum(r.diverged for r in batch)} diverged)")
-    table = metrics_table(name, runs, batch)
+    table = metrics_table(name, runs, batch, sliding=False)
     settings = with_horizon(settings, runs)
     frame = evaluate(table, settings, name)
     sens = sensitivity(table, settings, name, frame)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -305,13 +306,22 @@ def comparisons(settings: dict) -> list[Comparison]:
     return out
 
 
+@lru_cache(maxsize=256)
+def _side_config(overrides: tuple[str, ...], where: tuple) -> RunConfig:
+    """A side's config (a frozen RunConfig, so shared safely), composed once per process, config
+    search path (``where``) and overrides: a study with parts plans its kernels over the same
+    sides it then runs, and the realism study names its claims' runs twice."""
+    from aofstsm.app.compose import compose, to_run_config
+
+    return to_run_config(compose(list(overrides)))
+
+
 def claim_runs(name: str, settings: dict, base: tuple[str, ...]) -> list[tuple]:
     """Every run of a claims study, as the fields of a :class:`aofstsm.study.definitions.StudyRun`
     (label, case, overrides, config, axis, level): per side (``case`` = "<comparison case> |
     <side>") one run per paired sample (``axis`` "sample", ``level`` = sample), then its reruns
     at moved thresholds. A side that two comparisons share runs once."""
-    from aofstsm.app.compose import compose as _compose
-    from aofstsm.app.compose import to_run_config
+    from aofstsm.app.compose import search_path_key
 
     n = int(settings.get("samples", N_SAMPLES))
     seed = int(settings.get("seed", 0))
@@ -323,7 +333,7 @@ def claim_runs(name: str, settings: dict, base: tuple[str, ...]) -> list[tuple]:
                 continue
             seen.add(key)
             overrides = (*base, *ov)
-            config = to_run_config(_compose(overrides))
+            config = _side_config(overrides, search_path_key())
             factors = comp.factors or factors_for(config, config)
             samples = draw_samples(config, factors, n, seed)
             for i, s in enumerate(samples):

@@ -403,7 +403,7 @@ def _claims_part(name, settings, overrides, rig, out, threads, memory_budget, lo
         f"{name}: claims on the rig, {len(runs)} runs in {time.perf_counter() - start:.2f} s "
         f"({sum(r.diverged for r in batch)} diverged)"
     )
-    table = metrics_table(name, runs, batch)
+    table = metrics_table(name, runs, batch, sliding=False)
     settings = with_horizon(settings, runs)
     frame = evaluate(table, settings, name)
     meta = {"study": name, "overrides": list(overrides), "rig": list(rig)}

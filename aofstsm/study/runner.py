@@ -82,6 +82,19 @@ def _split_keys(split, figure: str) -> list[str]:
     return list(split or [])
 
 
+def _part_overrides(settings: dict, overrides) -> tuple[str, ...]:
+    """The overrides a study without parts expands its runs with: without time series where no
+    figure of it needs them (robustness and stability draw from the table)."""
+    if settings.get("kind") == "claims":
+        from aofstsm.study.claims_study import run_overrides
+
+        return run_overrides(overrides)
+    if settings.get("kind") or settings.get("include"):
+        return tuple(overrides)
+    needs_series = any(f not in ("robustness", "stability") for f in settings.get("figures", []))
+    return tuple(overrides) if needs_series else (*overrides, "output.timeseries=false")
+
+
 def run_study(
     name: str,
     overrides=(),
@@ -127,8 +140,14 @@ def run_study(
         _check_directories(name, overrides, output_dir)  # before any run
         start = time.perf_counter()
         # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
-        leaves = [s for s in settings["include"] if not study_settings(s, overrides).get("include")]
-        plan_kernels(r.config for sub in leaves for r in expand_study(sub, overrides))
+        # Each part expanded with the overrides it will run with (expand_study keeps it).
+        parts_settings = {s: study_settings(s, overrides) for s in settings["include"]}
+        leaves = [s for s, st in parts_settings.items() if not st.get("include")]
+        plan_kernels(
+            r.config
+            for sub in leaves
+            for r in expand_study(sub, _part_overrides(parts_settings[sub], overrides))
+        )
         # Figures drawn while the next part runs; a dead worker's are drawn here at the end.
         with drawing.figure_worker(figure_workers, log=log):
             children = []
@@ -163,9 +182,7 @@ def run_study(
             files.append(write_text(text, output_dir / "REPORT.md"))
         return StudyOutcome(name, table, files, children)
 
-    needs_series = any(f not in ("robustness", "stability") for f in settings.get("figures", []))
-    if not needs_series:
-        overrides = (*overrides, "output.timeseries=false")
+    overrides = _part_overrides(settings, overrides)
     runs = expand_study(name, overrides)
     configs = [validate(r.config) for r in runs]
     earlier = _own_parts(name, output_dir)  # refuses a directory holding others' rows

@@ -94,14 +94,20 @@ def _power_above(res) -> np.ndarray:
     return torque_power_above(res, CUTOFF)
 
 
-def metrics_table(name: str, runs, results) -> pd.DataFrame:
+def metrics_table(name: str, runs, results, sliding: bool = True) -> pd.DataFrame:
     """One row per run: study, label, case, axis/level, status, the docs/model.md §8 metrics and
     ``sliding_margin_j*`` (the fraction of the run where the sliding condition fails, §6; NaN for
     controllers that are not super-twisting) and ``torque_power_above_j*`` (the fraction of the
     applied torque's power above 50 Hz after the transient, §8; NaN for a run that kept no time
-    series, or whose records are too sparse to resolve 50 Hz)."""
+    series, or whose records are too sparse to resolve 50 Hz).
+
+    ``sliding=False`` leaves out the ``sliding_margin_j*`` columns: the claims' paired samples
+    each draw their own plant and reference, so the condition would be evaluated once per
+    sample (about 0.2 s each), and no verdict or report reads it there.
+    """
     rows = []
-    margins = sliding_margins([run.config for run in runs])
+    configs = [run.config for run in runs]
+    margins = sliding_margins(configs) if sliding else [False] * len(configs)
     for run, res, margin in zip(runs, results, margins, strict=True):
         c = run.config
         row = {
@@ -128,7 +134,8 @@ def metrics_table(name: str, runs, results) -> pd.DataFrame:
         for j in range(res.metrics.shape[0]):
             for m in ("rmse_after", "convergence_time", "chattering", "chattering_hf"):
                 row[f"{m}_j{j + 1}"] = float(res.metrics[j, METRIC_NAMES.index(m)])
-            row[f"sliding_margin_j{j + 1}"] = np.nan if margin is None else margin[j]
+            if margin is not False:
+                row[f"sliding_margin_j{j + 1}"] = np.nan if margin is None else margin[j]
         for j, fraction in enumerate(_power_above(res)):
             row[f"torque_power_above_j{j + 1}"] = fraction
         rows.append(row)
