@@ -249,6 +249,12 @@ def test_realism_study_end_to_end(tmp_path):
     report = (tmp_path / "REPORT.md").read_text()
     assert "Levant" in report and "actuator.tau_max=" in report
     assert outcome.claims is not None and len(outcome.claims) == 22
+    # The closing line counts every run: the chattering sweep, the claims and the events.
+    from aofstsm.study.definitions import study_settings
+
+    events = realism._event_runs("realism", study_settings("realism", TINY), TINY)
+    assert events and outcome.runs == 3 * 3 + len(table) + len(events)
+    assert outcome.diverged is not None and 0 <= outcome.diverged <= outcome.runs
 
 
 def test_realism_study_refuses_a_bad_value_before_any_run(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 from dataclasses import dataclass
 from functools import lru_cache
@@ -68,7 +69,14 @@ def _label(pairs) -> str:
 
 
 def study_settings(name: str, overrides=()) -> dict:
-    """The ``study`` node of a preset, as plain data."""
+    """The ``study`` node of a preset, as plain data (a fresh copy per call: composed once per
+    process, search path and arguments, as a study with parts asks for each part's several
+    times)."""
+    return copy.deepcopy(_study_settings(name, tuple(overrides), search_path_key()))
+
+
+@lru_cache(maxsize=64)
+def _study_settings(name: str, overrides: tuple[str, ...], where: tuple) -> dict:
     cfg = _compose([f"experiment={name}", *overrides])
     if cfg.get("study") is None:
         raise ValueError(f"experiment = {name!r} is not a study preset (it sets no 'study' node)")
