@@ -3,8 +3,8 @@
 #   aofstsm experiment=paper
 # runs fig2_beta, figs3_5_clean, figs6_8_noise, ..., the claims, and writes their Parquet
 # results, figures (PNG + PDF), the metrics table (Parquet + Markdown) and REPORT.md.
-# The robustness sweep and the stability maps (2064 runs with seeds, a third of the cold run
-# time) are studies of their own: aofstsm experiment=robustness, aofstsm experiment=stability;
+# The robustness sweep and the stability maps (2064 runs with their seeds, against the paper's
+# 740) are studies of their own: aofstsm experiment=robustness, aofstsm experiment=stability;
 # python experiments/paper.py runs both after the paper and puts their sections in the README.
 # As a --multirun it is the grid covering all of them (24 jobs).
 study:
