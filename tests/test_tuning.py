@@ -362,7 +362,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     from aofstsm.study import run_study
     from aofstsm.study.comparison import Case, base_config, space_of
     from aofstsm.study.definitions import study_settings
-    from aofstsm.tuning.convergence import torque_limits
+    from aofstsm.tuning.convergence import plateau, torque_limits
     from aofstsm.tuning.search import apply_params
 
     overrides = [
@@ -370,6 +370,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
         "study.feedback=[state]",
         "study.noise=[none]",
         "study.n_trials=6",
+        "study.max_trials=12",
         "study.batch_size=3",
         "study.sampler_seeds=[0,1]",
         "study.heldout_seeds=[1,2]",
@@ -405,13 +406,23 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     }
     # best-so-far curves: the running minimum of each seed's trial scores, in trial order
     curves = pd.read_parquet(tmp_path / "convergence.parquet")
-    assert len(curves) == 3 * 2 * 6
-    for (_, _), g in curves.groupby(["case", "sampler_seed"]):
+    used = dict(zip(tuning["case"], tuning["trials"], strict=True))
+    assert len(curves) == 2 * sum(used.values())
+    for (case, _), g in curves.groupby(["case", "sampler_seed"]):
         g = g.sort_values("trial")
         running = [min(g["value"].iloc[: i + 1]) for i in range(len(g))]
         assert g["best"].tolist() == running
-        trial_rows = g["value"].tolist()
-        assert len(trial_rows) == 6
+        assert len(g) == used[case]
+    # the adaptive budget: 6 trials, then 3 more at a time until the plateau rule holds on the
+    # median curve over the seeds, or the cap of 12
+    for _, t in tuning.iterrows():
+        g = curves[curves["case"] == t["case"]]
+        median = np.median(g.pivot(index="sampler_seed", columns="trial", values="best"), axis=0)
+        assert t["trials"] in (6, 9, 12) and t["plateau"] == plateau(median)[0]
+        assert t["capped"] == (not t["plateau"])
+        assert t["plateau"] or t["trials"] == 12
+        if t["trials"] > 6:  # it did not hold one step earlier
+            assert not plateau(median[: t["trials"] - 3])[0]
     best_of_case = curves.groupby("case")["value"].min()
     for _, t in tuning.iterrows():
         assert t["best_value"] == best_of_case[t["case"]]
@@ -444,7 +455,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     assert len(pareto) == 3 and (pareto["sampler_seeds"] == 2).all()
     for case in ("aofstsm_SF_none", "fonftsm_SF_none", "sta_SF_none"):
         f = pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")
-        v = f[["rmse_after", "chattering"]].to_numpy()
+        v = f[["rmse_after", "chattering_hf"]].to_numpy()
         for k, row in enumerate(v):
             beaten = any(
                 (o[0] <= row[0] and o[1] <= row[1]) and (o[0] < row[0] or o[1] < row[1]) for o in v
@@ -460,7 +471,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     )
     assert all(np.isclose(np.mean(h), m) for h, m in zip(hv, pareto["hypervolume"], strict=True))
     report = (tmp_path / "REPORT.md").read_text()
-    assert "6 trials per case and sampler seed, 2 sampler seeds" in report
+    assert "6 trials per sampler seed, then 3 more per seed at a time" in report
+    assert "up to 12 trials per seed; 2 sampler seeds" in report
     assert "Plateau rule" in report and f"{tau[1]:.3g}" in report
     for _, r in claims.iterrows():  # the verdicts are the claims table's rows
         assert f"| {r['claim']} | {r['case']} | {r['metric']} | {r['a']} | {r['b']} |" in report
@@ -468,7 +480,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     # a rerun replaces its datasets instead of adding to them
     run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
     assert len(load(tmp_path / "heldout")) == 3 * 2 * 4 + 3  # + the tuned set, one run per case
-    assert len(load(tmp_path / "trials" / "aofstsm_SF_none" / "sampler_seed=0")) == 6
+    again = load(tmp_path / "trials" / "aofstsm_SF_none" / "sampler_seed=0")
+    assert len(again) == used["aofstsm_SF_none"]  # the same seeds: the same budget
 
 
 def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():

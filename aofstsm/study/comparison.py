@@ -9,8 +9,9 @@ held-out splits, the torque saturation rule and the objective (RMSE after 1 s:
 1. sets the in-loop saturation ``actuator.tau_max`` of every run from the arm
    (:func:`aofstsm.tuning.convergence.torque_limits`: ``factor`` × the peak inverse-dynamics
    torque of the paper's trajectory, per joint);
-2. tunes every case once per sampler seed with :func:`aofstsm.tuning.search.tune` (one kernel
-   call per batch; noisy cases on a robust score over ``tuning_seeds``), writing every trial's row
+2. tunes every case once per sampler seed (:class:`aofstsm.tuning.search.TuningSession`, every
+   seed's batch in one kernel call; noisy cases on a robust score over ``tuning_seeds``), adding
+   batches until the plateau rule holds or the cap (:func:`trial_budget`), writing every trial's row
    to ``trials/<case>/sampler_seed=<s>/`` (a results dataset) and the best-so-far curves to
    ``convergence.parquet`` and ``figures/convergence_<case>.png``; the tuned gains are the best
    trial over all seeds;
@@ -20,7 +21,8 @@ held-out splits, the torque saturation rule and the objective (RMSE after 1 s:
    per case and gains), ``heldout_splits.parquet`` (per split) and ``generalisation.parquet`` (the
    gap, held-out over tuned set, with its bootstrap CI);
 4. checks the paper's claims (model §9) under printed and under tuned gains: ``claims.parquet``;
-5. tunes each controller on two objectives (RMSE after 1 s, chattering) once per sampler seed:
+5. tunes each controller on two objectives (RMSE after 1 s, ``chattering_hf``) once per sampler
+   seed, in each setting of ``study.pareto.cases``:
    hypervolume per seed with its CI, pooled fronts, pairwise dominance (``pareto.parquet``,
    ``pareto_dominance.parquet``, ``pareto/<case>.parquet``, ``pareto/<setting>.png``);
 6. writes ``REPORT.md`` from those Parquet files (:func:`report`), stating budget and wall time.
@@ -39,7 +41,7 @@ import numpy as np
 import pandas as pd
 
 from aofstsm import family
-from aofstsm.config.tree import ConfigError, RunConfig
+from aofstsm.config.tree import ConfigError, RunConfig, chattering_cutoff_of
 from aofstsm.results import store as dataset
 from aofstsm.study import claims as cl
 from aofstsm.tuning import convergence as cv
@@ -53,12 +55,16 @@ PRETTY = {
     "none": "no noise",
     "paper": "paper noise",
 }
-#: Units of the objective axes (docs/model.md §8).
-UNITS = {"rmse_after": "rad", "chattering": "N·m/s"}
+#: Units of the objective axes (docs/model.md §8). The Pareto fronts' chattering axis is
+#: ``chattering_hf``: the RMS of the applied torque through a 2nd-order Butterworth high-pass at
+#: ``metrics.chattering_cutoff`` (50 Hz), not the torque's total variation.
+UNITS = {"rmse_after": "rad", "chattering_hf": "N·m"}
 AXIS = {
     "rmse_after": "RMSE after the transient [rad]",
-    "chattering": "chattering: torque variation per second [N·m/s]",
+    "chattering_hf": "chattering: RMS torque above the cutoff [N·m]",
 }
+#: The Pareto studies' two objectives, both minimised.
+PARETO_METRICS = ("rmse_after", "chattering_hf")
 #: The held-out splits, each varying one factor (aofstsm.study.compare.FACTORS).
 SPLITS = ("noise", "initial_condition", "trajectory", "plant")
 
@@ -163,54 +169,91 @@ def _noisy_objective(settings: dict, obj, case: Case):
     )
 
 
-def tune_case(settings, case, base, obj, out: Path, log=print):
-    """Tune one case once per sampler seed; returns (tuned config, tuning row, curve rows)."""
-    from aofstsm.tuning.search import apply_params, tune
+def trial_budget(settings: dict) -> tuple[int, int, int]:
+    """``(start, step, cap)`` of the adaptive budget
+    (:func:`aofstsm.tuning.convergence.until_plateau`): ``study.n_trials`` per sampler seed
+    first, then ``study.batch_size`` more at a time until the plateau rule holds or
+    ``study.max_trials`` (null: ``n_trials``, a fixed budget)."""
+    start, step = settings["n_trials"], settings["batch_size"]
+    cap = settings.get("max_trials")
+    cap = start if cap is None else cap
+    for key, v in (("n_trials", start), ("batch_size", step), ("max_trials", cap)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ConfigError(f"study.{key}", v, "an int >= 1")
+    if cap < start:
+        raise ConfigError("study.max_trials", cap, f"null or at least study.n_trials ({start})")
+    return start, step, cap
 
-    n_trials, batch = int(settings["n_trials"]), int(settings["batch_size"])
+
+def tune_case(settings, case, base, obj, out: Path, log=print):
+    """Tune one case once per sampler seed, every seed's batch in one kernel call, with the
+    adaptive budget (:func:`trial_budget`); returns (tuned config, tuning row, curve rows)."""
+    import optuna
+
+    from aofstsm.tuning.search import TuningSession, apply_params, distribution, run_sessions
+
+    start, batch, cap = trial_budget(settings)
     space = space_of(settings, case)
+    dists = {k: distribution(v) for k, v in space.items()}
     root = out / "trials" / case.name
-    stale = _parts(root) + [
-        p for s in _sampler_seeds(settings) for p in _parts(root / f"sampler_seed={s}")
-    ]
+    seeds = _sampler_seeds(settings)
+    stale = _parts(root) + [p for s in seeds for p in _parts(root / f"sampler_seed={s}")]
     t0 = time.perf_counter()
+    base = base.replace(**{"output.timeseries": False})
+    verbosity = optuna.logging.get_verbosity()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # no line per study or trial
+    sessions = [
+        TuningSession(
+            base,
+            dists,
+            obj,
+            settings.get("sampler", "tpe"),
+            s,
+            batch,
+            root=root / f"sampler_seed={s}",
+        )
+        for s in seeds
+    ]
+
+    def advance(n):
+        while n > 0:
+            run_sessions(sessions, min(batch, n))
+            n -= min(batch, n)
+        return [[t.value for t in sorted(x.study.trials, key=lambda t: t.number)] for x in sessions]
+
+    try:
+        budget = cv.until_plateau(advance, start=start, step=batch, cap=cap)
+    finally:
+        optuna.logging.set_verbosity(verbosity)
+        for x in sessions:
+            x.close()
+    n_trials = budget["trials"]
     curves, bests, rows = [], [], []
     timing = {"runs": 0, "sampler_s": 0.0, "kernel_s": 0.0}
     best = None
-    for s in _sampler_seeds(settings):
-        study, trials = tune(
-            base,
-            space,
-            obj,
-            n_trials,
-            batch_size=batch,
-            sampler=settings.get("sampler", "tpe"),
-            seed=s,
-            root=root / f"sampler_seed={s}",
-        )
-        for k in timing:
-            timing[k] += trials.attrs["timing"][k]
-        ordered = sorted(study.trials, key=lambda t: t.number)
-        values = [t.value for t in ordered]
+    for s, x, values in zip(seeds, sessions, budget["values"], strict=True):
+        for k, v in x.frame().attrs["timing"].items():
+            if k in timing:
+                timing[k] += v
         curve = cv.best_so_far(values)
         curves.append(curve)
-        bests.append(study.best_value)
+        bests.append(x.study.best_value)
         rows += [
             {"case": case.name, "sampler_seed": s, "trial": i, "value": v, "best": float(b)}
             for i, (v, b) in enumerate(zip(values, curve, strict=True))
         ]
-        if best is None or study.best_value < best[0]:
-            best = (study.best_value, study.best_trial, s)
+        if best is None or x.study.best_value < best[0]:
+            best = (x.study.best_value, x.study.best_trial, s)
     wall = time.perf_counter() - t0
     _remove(stale)  # a rerun replaces the case's trials (once the new ones are written)
-    band = cv.curve_band(np.array(curves))
-    flat, improvement = cv.plateau(band["median"])
+    flat, improvement = budget["plateau"], budget["improvement"]
     value, trial, seed = best
     feasible = [float(np.sum(np.asarray(c) < obj.penalty)) for c in curves]
     log(
-        f"tuned_comparison: {case.label}: {len(curves)} seeds x {n_trials} trials in {wall:.1f} s,"
-        f" best {value:.4g} (seed {seed}); plateau {'yes' if flat else 'no'} "
-        f"({100 * improvement:.2g} % over the last {100 * cv.PLATEAU_TAIL:g} %)"
+        f"tuned_comparison: {case.label}: {len(curves)} seeds x {n_trials} trials "
+        f"(start {start}, cap {cap}) in {wall:.1f} s, best {value:.4g} (seed {seed}); plateau "
+        f"{'yes' if flat else 'no'} ({100 * improvement:.2g} % over the last "
+        f"{100 * cv.PLATEAU_TAIL:g} %)"
     )
     row = {
         "case": case.name,
@@ -224,9 +267,12 @@ def tune_case(settings, case, base, obj, out: Path, log=print):
         "seed_best_max": float(np.max(bests)),
         "plateau": flat,
         "plateau_improvement": improvement,
+        "capped": bool(budget["capped"]),
         "dimensions": len(space),
         "sampler_seeds": len(curves),
         "trials": n_trials,
+        "trials_start": start,
+        "trials_cap": cap,
         "trials_per_dimension": n_trials * len(curves) / len(space),
         "feasible_first_trial": int(
             np.min([np.argmax(np.asarray(c) < obj.penalty) for c in curves])
@@ -296,7 +342,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     start = time.perf_counter()
     out = Path(output_dir)
     cases = cases_of(settings)
-    n_trials, batch = int(settings["n_trials"]), int(settings["batch_size"])
+    n_trials, batch, max_trials = trial_budget(settings)
     sampler_seeds = _sampler_seeds(settings)
     heldout = [int(s) for s in settings["heldout_seeds"]]
     bases, objectives = {}, {}
@@ -404,6 +450,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         "study": name,
         "overrides": list(overrides),
         "n_trials": n_trials,
+        "max_trials": max_trials,
         "batch_size": batch,
         "sampler": settings.get("sampler", "tpe"),
         "seed": settings["seed"],
@@ -430,6 +477,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         "command_line": " ".join(["python experiments/tuned_comparison.py", *overrides]),
         "T": float(bases[cases[0]].T),
         "dt": float(bases[cases[0]].dt),
+        "chattering_cutoff": chattering_cutoff_of(bases[cases[0]]),
         "memory": bases[cases[0]].memory.kind,
     }
     files = [
@@ -509,14 +557,17 @@ def _gains(c: RunConfig, space: dict) -> dict:
 
 def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: Path):
     """Step 5: per controller and Pareto case, one NSGA-II study per sampler seed on (RMSE after
-    the transient, chattering). Returns the rows of ``pareto.parquet`` and
+    the transient, ``chattering_hf``). Returns the rows of ``pareto.parquet`` and
     ``pareto_dominance.parquet``; writes ``pareto/<case>.parquet`` (every feasible trial of every
     seed, with ``pareto`` for the pooled front) and one figure per setting."""
-    from aofstsm.tuning.search import pareto_mask, tune
+    import optuna
+
+    from aofstsm.tuning.search import TuningSession, distribution, pareto_mask, run_sessions
 
     p_set = settings.get("pareto") or {}
-    metrics = ["rmse_after", "chattering"]
-    ref = np.log10(np.asarray(p_set.get("reference", (0.1, 1.0e6)), dtype=float))
+    metrics = list(PARETO_METRICS)
+    ref = np.log10(np.asarray(p_set.get("reference", (0.1, 100.0)), dtype=float))
+    n_trials, batch = int(p_set["n_trials"]), int(settings["batch_size"])
     rows, fronts, seed_fronts = [], {}, {}
     for controller in settings["controllers"]:
         for feedback, noise in p_set.get("cases", []):
@@ -526,6 +577,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                 base = base_config(name, case, overrides)[0]
                 if tau_max is not None:
                     base = base.replace(**{"actuator.kind": "limited", "actuator.tau_max": tau_max})
+            base = base.replace(**{"output.timeseries": False})
             obj = ob.from_app(
                 {
                     **objectives.get(case, ob.ObjectiveConfig()).__dict__,
@@ -534,17 +586,24 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                     "seeds": None,
                 }
             )
+            dists = {k: distribution(v) for k, v in space_of(settings, case).items()}
+            seeds = _sampler_seeds(settings)
+            verbosity = optuna.logging.get_verbosity()
+            optuna.logging.set_verbosity(optuna.logging.WARNING)
+            try:
+                sessions = [
+                    TuningSession(base, dists, obj, p_set.get("sampler", "nsga2"), s, batch)
+                    for s in seeds
+                ]
+                done = 0
+                while done < n_trials:  # every seed's batch in one kernel call
+                    run_sessions(sessions, min(batch, n_trials - done))
+                    done += min(batch, n_trials - done)
+            finally:
+                optuna.logging.set_verbosity(verbosity)
             hv, parts = [], []
-            for s in _sampler_seeds(settings):
-                _, trials = tune(
-                    base,
-                    space_of(settings, case),
-                    obj,
-                    int(p_set["n_trials"]),
-                    batch_size=int(settings["batch_size"]),
-                    sampler=p_set.get("sampler", "nsga2"),
-                    seed=s,
-                )
+            for s, session in zip(seeds, sessions, strict=True):
+                trials = session.frame()
                 trials = trials[trials["status"].eq("ok")].copy()
                 v = trials[metrics].to_numpy(dtype=float)
                 keep = np.all(np.isfinite(v) & (v > 0), axis=1)
@@ -567,7 +626,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                     "label": case.label,
                     "controller": controller,
                     "setting": f"{PRETTY[feedback]}_{noise}",
-                    "trials": int(p_set["n_trials"]),
+                    "trials": n_trials,
                     "sampler_seeds": len(hv),
                     "hypervolume": m,
                     "hv_ci_low": lo,
@@ -577,7 +636,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                     "min_rmse_after": float(fronts[case][:, 0].min())
                     if len(fronts[case])
                     else math.nan,
-                    "min_chattering": float(fronts[case][:, 1].min())
+                    "min_chattering_hf": float(fronts[case][:, 1].min())
                     if len(fronts[case])
                     else math.nan,
                 }
@@ -655,7 +714,7 @@ def pareto_figures(fronts: dict, folder: Path, reference=None) -> list[Path]:
             if reference is not None:
                 ax.plot(*reference, "x", color="0.3", label="hypervolume reference")
             ax.set_xlabel(AXIS["rmse_after"])
-            ax.set_ylabel(AXIS["chattering"])
+            ax.set_ylabel(AXIS["chattering_hf"])
             fb, noise = setting
             ax.set_title(
                 f"Pareto fronts ({PRETTY[fb]}, {PRETTY[noise]}), pooled over sampler seeds",
@@ -736,11 +795,11 @@ def convergence_figures(
 CLEAN_RULES = (
     cl.Rule("2", "convergence_time_j1", effect="difference", censored=True),
     cl.Rule("2", "convergence_time_j2", effect="difference", censored=True),
-    cl.Rule("2", "chattering", precondition="matched"),
+    cl.Rule("2", "chattering_hf", precondition="matched"),
     cl.Rule("C", "rmse_after", precondition="tracks"),
 )
 NOISY_RULES = (
-    cl.Rule("3", "chattering", precondition="matched"),
+    cl.Rule("3", "chattering_hf", precondition="matched"),
     cl.Rule("C", "rmse_after", precondition="tracks"),
 )
 BETA_RULE = cl.Rule("1", "rmse_after", precondition="tracks")
@@ -817,6 +876,8 @@ def _read(out: Path, name: str) -> pd.DataFrame:
 
 _META_KEYS = (
     "n_trials",
+    "max_trials",
+    "chattering_cutoff",
     "batch_size",
     "sampler",
     "seed",
@@ -893,19 +954,21 @@ def report(out, command: str | None = None) -> str:
         f"in this folder; rerun it to regenerate this page). aofstsm {versions.get('aofstsm', '?')}"
         f", numba {versions.get('numba', '?')}.",
         "",
-        f"- **Budget:** {m['n_trials']} trials per case and sampler seed, {len(seeds)} sampler "
+        f"- **Budget:** adaptive, per case: {m['n_trials']} trials per sampler seed, then "
+        f"{m['batch_size']} more per seed at a time until the plateau rule below holds, up to "
+        f"{m.get('max_trials') or m['n_trials']} trials per seed; {len(seeds)} sampler "
         f"seeds {seeds} ({m['cases']} cases: {' / '.join(PRETTY[c] for c in m['controllers'])} × "
         f"{' / '.join(PRETTY[c] for c in m['feedback'])} without noise"
         + (f", {' / '.join(noisy)} also with the paper's noise" if "paper" in m["noise"] else "")
-        + f"), {m['sampler'].upper()} sampler, "
-        f"{m['batch_size']} trials per kernel call. Wall time {m['wall_s']:.0f} s in all: tuning "
-        f"{m['tuning_s']:.0f} s, held-out evaluation {m['heldout_s']:.1f} s, Pareto studies "
-        f"{m['pareto_s']:.0f} s. Every case gets the same trials whatever its number of "
-        "parameters: the trials per dimension differ, and the table of tuning runs gives them. "
-        "The trade-off that keeps the study within 15 min on a 2-core machine: the baselines "
-        "are tuned without noise only, noisy cases are scored over "
-        f"{len(m['tuning_seeds'])} tuning seeds, and the budget per seed is "
-        f"{m['n_trials']} trials (raise `study.n_trials` where a case shows no plateau).",
+        + f"), {m['sampler'].upper()} sampler, every seed's batch of "
+        f"{m['batch_size']} trials in one kernel call. Wall time {m['wall_s']:.0f} s in all: "
+        f"tuning {m['tuning_s']:.0f} s, held-out evaluation {m['heldout_s']:.1f} s, Pareto "
+        f"studies {m['pareto_s']:.0f} s. The trials per dimension differ between controllers "
+        "(the table of tuning runs gives them). The trade-off that keeps the study within 15 min "
+        "on a 2-core machine: the baselines are tuned without noise only, noisy cases are scored "
+        f"over {len(m['tuning_seeds'])} tuning seeds, and the cap is "
+        f"{m.get('max_trials') or m['n_trials']} trials per seed (raise `study.max_trials` where "
+        "a case stops at the cap without a plateau).",
         f"- **Objective:** `{obj['metric']}` (RMSE after the transient, overall), minimised. "
         f"Failures score a penalty (p = {obj['penalty']:.0e}: diverged (2p, 3p], refused 3p; "
         f"`aofstsm/tuning/objective.py`). Noisy cases score {m['aggregate']} (k = {m['k']}) over "
@@ -937,14 +1000,17 @@ def report(out, command: str | None = None) -> str:
         "`convergence.parquet` holds every trial's score and best-so-far per sampler seed; the "
         "figures show the median and the min–max band over the seeds.",
         "",
-        "| case | parameters | trials per dimension | best (all seeds) | seeds' best: median "
-        "[min, max] | improvement in the last quarter | plateau | best at a bound | wall [s] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| case | parameters | trials per seed | trials per dimension | best (all seeds) | "
+        "seeds' best: median [min, max] | improvement in the last quarter | plateau | best at a "
+        "bound | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in tuning.iterrows():
         edge = json.loads(r["at_bound"]) if "at_bound" in r else []
         lines.append(
-            f"| {r['label']} | {r['dimensions']} | {r['trials_per_dimension']:.0f} | "
+            f"| {r['label']} | {r['dimensions']} | {r['trials']}"
+            + (" (cap)" if r.get("capped", False) else "")
+            + f" | {r['trials_per_dimension']:.0f} | "
             f"{r['best_value']:.4g} | {r['seed_best_median']:.4g} [{r['seed_best_min']:.4g}, "
             f"{r['seed_best_max']:.4g}] | {_num(100 * r['plateau_improvement'], 2)} % | "
             f"{'yes' if r['plateau'] else '**no**'} | "
@@ -954,9 +1020,10 @@ def report(out, command: str | None = None) -> str:
     n_flat = int(tuning["plateau"].sum())
     lines += [
         "",
-        f"{n_flat} of {len(tuning)} cases reach the plateau within the budget. A case without "
-        "one is a lower bound on what its controller can do: its verdicts under tuned gains "
-        "could change with more trials (the budget is bounded by the study's compute limit). "
+        f"{n_flat} of {len(tuning)} cases reach the plateau within the budget; the others "
+        "stopped at the cap ('(cap)' in the table). A case without a plateau is a lower bound "
+        "on what its controller can do: its verdicts under tuned gains could change with more "
+        "trials. "
         "'Best at a bound' lists the parameters of the best trial within 2 % of an end of their "
         "range (log coordinates for a log range), where the optimum may lie outside the search "
         "space.",
@@ -991,6 +1058,7 @@ def report(out, command: str | None = None) -> str:
         "max_abs_e_after",
         "convergence_time",
         "chattering",
+        "chattering_hf",
         "control_effort",
         "peak_torque",
     ]
@@ -1029,26 +1097,30 @@ def report(out, command: str | None = None) -> str:
                 f"{r['failed_heldout']} |"
             )
     if len(pareto):
-        ref = (m.get("pareto") or {}).get("reference", [0.1, 1.0e6])
+        ref = (m.get("pareto") or {}).get("reference", [0.1, 100.0])
+        fc = m.get("chattering_cutoff")
         lines += [
             "",
             "## Pareto fronts: RMSE after the transient vs chattering",
             "",
-            f"NSGA-II, {pareto['trials'].iloc[0]} trials per sampler seed and controller. "
-            "Hypervolume on log10 axes (decades², larger is better) up to the reference point "
-            f"RMSE = {ref[0]:g} rad, chattering = {ref[1]:g} N·m/s, mean over the "
-            f"{pareto['sampler_seeds'].iloc[0]} sampler seeds with its 95 % bootstrap CI; fronts "
-            "pooled over the seeds.",
+            f"NSGA-II, {pareto['trials'].iloc[0]} trials per sampler seed and controller, on "
+            "(RMSE after the transient [rad], `chattering_hf` [N·m]: the RMS of the applied "
+            f"torque through a 2nd-order Butterworth high-pass at {_num(fc)} Hz after the "
+            "transient, model §8). Hypervolume on log10 axes (decades², larger is better) up to "
+            f"the reference point RMSE = {ref[0]:g} rad, chattering_hf = {ref[1]:g} N·m, mean "
+            f"over the {pareto['sampler_seeds'].iloc[0]} sampler seeds with its 95 % bootstrap "
+            "CI; fronts pooled over the seeds. A noisy setting's trials run on one noise seed "
+            "(the base config's).",
             "",
             "| case | hypervolume [95 % CI] | front size | min RMSE after [rad] | "
-            "min chattering [N·m/s] |",
+            "min chattering_hf [N·m] |",
             "|---|---|---|---|---|",
         ]
         for _, r in pareto.iterrows():
             lines.append(
                 f"| {r['label']} | {_num(r['hypervolume'])} [{_num(r['hv_ci_low'])}, "
                 f"{_num(r['hv_ci_high'])}] | {r['front']} | {_num(r['min_rmse_after'])} | "
-                f"{_num(r['min_chattering'])} |"
+                f"{_num(r.get('min_chattering_hf', math.nan))} |"
             )
         if len(dominance):
             lines += [

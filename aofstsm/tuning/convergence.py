@@ -5,7 +5,8 @@ enough to check against a closed form (``tests/test_tuning_convergence.py``):
 
 - :func:`best_so_far` and :func:`curve_band`: the best score after each trial, per sampler seed,
   and its median and band over the seeds;
-- :func:`plateau`: the budget's stopping rule, stated once (:data:`PLATEAU_RULE`);
+- :func:`plateau`: the budget's stopping rule, stated once (:data:`PLATEAU_RULE`), and
+  :func:`until_plateau`: the adaptive budget it drives (batches added until it holds or a cap);
 - :func:`hypervolume_2d` and :func:`dominance`: two-objective Pareto fronts, both minimised;
 - :func:`torque_limits`: the in-loop saturation of each joint from the arm and its trajectory;
 - :func:`generalisation_gap`: tuned set against a held-out split, with a bootstrap CI.
@@ -74,6 +75,56 @@ def plateau(
         return bool(b[-1] == 0.0), 0.0 if b[-1] == 0.0 else math.inf
     improvement = float((b[k] - b[-1]) / abs(b[k]))
     return bool(improvement < tol), improvement
+
+
+def until_plateau(
+    advance,
+    *,
+    start: int,
+    step: int,
+    cap: int,
+    tail: float = PLATEAU_TAIL,
+    tol: float = PLATEAU_TOL,
+) -> dict:
+    """The adaptive budget: trials are added until the plateau rule holds or the cap is reached.
+
+    ``advance(n)`` runs ``n`` more trials of every sampler seed and returns each seed's scores so
+    far, in trial order (a minimised score, one list per seed, all of the same length). Every
+    seed first runs ``start`` trials; then, while :func:`plateau` does not hold on the median
+    over seeds of their best-so-far curves (:func:`best_so_far`, :func:`curve_band`) and fewer
+    than ``cap`` trials ran, ``step`` more (fewer at the cap). The rule is checked only after a
+    whole step, so it never stops mid-batch.
+
+    Returns ``trials`` (per seed), ``plateau`` (whether the rule held when it stopped),
+    ``improvement`` (the rule's relative improvement then), ``capped`` (stopped by the cap
+    without a plateau), ``steps`` (calls of ``advance``) and ``values`` (the last scores).
+    """
+    for name, v in (("start", start), ("step", step), ("cap", cap)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name} {v!r}: an int >= 1")
+    if cap < start:
+        raise ValueError(f"cap {cap!r}: at least start ({start})")
+    done, steps = int(start), 1
+    values = advance(done)
+    while True:
+        lengths = {len(v) for v in values}
+        if lengths != {done}:
+            raise ValueError(f"advance returned {sorted(lengths)} scores per seed, not {done}")
+        median = curve_band(np.array([best_so_far(v) for v in values]))["median"]
+        flat, improvement = plateau(median, tail, tol)
+        if flat or done >= cap:
+            break
+        n = min(int(step), int(cap) - done)
+        values = advance(n)
+        done, steps = done + n, steps + 1
+    return {
+        "trials": done,
+        "plateau": flat,
+        "improvement": improvement,
+        "capped": not flat,
+        "steps": steps,
+        "values": values,
+    }
 
 
 def hypervolume_2d(points: np.ndarray, reference: Sequence[float]) -> float:

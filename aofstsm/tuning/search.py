@@ -301,32 +301,74 @@ def _tune(
     threads,
     root,
 ):
-    study = optuna.create_study(
-        directions=obj.directions,
-        sampler=make_sampler(sampler, seed, batch_size),
-        storage=storage,
-        study_name=study_name,
-        load_if_exists=storage is not None,
+    session = TuningSession(
+        base, dists, obj, sampler, seed, batch_size, storage, study_name, root, optuna=optuna
     )
-    start = time.perf_counter()
-    t_sampler = t_kernel = 0.0
-    records: list[dataset.Record] = []
-    writer = dataset.DatasetWriter(root) if root is not None else None
     done = 0
     while done < n_trials:
         size = min(int(batch_size), n_trials - done)
+        session.run(size, threads, simulate_batch)
+        done += size
+    session.close()
+    return session.study, session.frame()
+
+
+class TuningSession:
+    """One Optuna study asked and told batch by batch: the loop of :func:`tune`, kept open so
+    that a caller can add trials until a stopping rule holds (the tuned comparison's adaptive
+    budget, :func:`aofstsm.tuning.convergence.until_plateau`), and run the batches of several
+    sessions in one kernel call (:func:`run_sessions`).
+
+    ``base`` is validated, ``dists`` are Optuna distributions (:func:`distribution`), ``obj`` a
+    validated :class:`~aofstsm.tuning.objective.ObjectiveConfig`. A batch is :meth:`prepare`
+    (ask, build the runs), one kernel call, then :meth:`finish` (score, tell, write).
+    """
+
+    def __init__(
+        self,
+        base,
+        dists,
+        obj,
+        sampler="tpe",
+        seed=0,
+        batch_size=64,
+        storage=None,
+        study_name=None,
+        root=None,
+        *,
+        optuna=None,
+    ):
+        if optuna is None:
+            import optuna
+        self.base, self.dists, self.obj = base, dists, obj
+        self.study = optuna.create_study(
+            directions=obj.directions,
+            sampler=make_sampler(sampler, seed, batch_size),
+            storage=storage,
+            study_name=study_name,
+            load_if_exists=storage is not None,
+        )
+        self.start = time.perf_counter()
+        self.t_sampler = self.t_kernel = 0.0
+        self.records: list[dataset.Record] = []
+        self.writer = dataset.DatasetWriter(root) if root is not None else None
+        self.trials_run = 0
+        self._pending = None
+
+    def prepare(self, size: int) -> list[RunConfig]:
+        """Ask ``size`` trials; returns the configs to simulate (each trial times its seeds)."""
         t0 = time.perf_counter()
-        trials = [study.ask(dists) for _ in range(size)]
-        t_sampler += time.perf_counter() - t0
+        trials = [self.study.ask(self.dists) for _ in range(size)]
+        self.t_sampler += time.perf_counter() - t0
         runs: list[tuple[int, RunConfig, list[str]]] = []  # (trial index, config, overrides)
         errors: dict[int, str] = {}
         for i, trial in enumerate(trials):
             overrides = [f"{k}={v}" for k, v in trial.params.items()]
             try:
-                config = validate(apply_params(base, trial.params))
+                config = validate(apply_params(self.base, trial.params))
             except ConfigError as err:
                 errors[i] = str(err)
-                records.append(
+                self.records.append(
                     dataset.Record(
                         trial.number,
                         dataset.invalid_run_id(overrides),
@@ -338,41 +380,83 @@ def _tune(
                     )
                 )
                 continue
-            for s in objective_mod.seeds_of(obj, config.seed):
+            for s in objective_mod.seeds_of(self.obj, config.seed):
                 c = config.replace(seed=s)
-                ov = overrides + ([f"seed={s}"] if obj.seeds is not None else [])
+                ov = overrides + ([f"seed={s}"] if self.obj.seeds is not None else [])
                 runs.append((i, c, ov))
-        t0 = time.perf_counter()
-        batch = simulate_batch([c for _, c, _ in runs], threads=threads) if runs else []
-        t_kernel += time.perf_counter() - t0
+        self._pending = (trials, runs, errors)
+        return [c for _, c, _ in runs]
+
+    def finish(self, batch, kernel_s: float = 0.0) -> list[float]:
+        """Score the prepared trials from ``batch`` (the kernel's results, in the order
+        :meth:`prepare` gave) and tell them; returns their scores."""
+        trials, runs, errors = self._pending
+        self._pending = None
+        self.t_kernel += kernel_s
         now = time.time()
         rows: dict[int, list[dict]] = {}
         for (i, c, ov), r in zip(runs, batch, strict=True):
             rows.setdefault(i, []).append(r.summary())
-            records.append(dataset.Record(trials[i].number, dataset.run_id(c), ov, c, r, None, now))
+            self.records.append(
+                dataset.Record(trials[i].number, dataset.run_id(c), ov, c, r, None, now)
+            )
         t0 = time.perf_counter()
+        values = []
         for i, trial in enumerate(trials):
             if i in errors:
-                value = objective_mod.invalid_score(obj)
+                value = objective_mod.invalid_score(self.obj)
             else:
-                value = objective_mod.score(rows[i], obj, base.T)
-            study.tell(trial, value)
-        t_sampler += time.perf_counter() - t0
-        if writer is not None:
-            for rec in records[-(len(runs) + len(errors)) :]:
-                writer.add(rec)
-        done += size
-    if writer is not None:
-        writer.close()
-    frame = trials_frame(records, study, obj)
-    frame.attrs["timing"] = {
-        "sampler_s": t_sampler,
-        "kernel_s": t_kernel,
-        "total_s": time.perf_counter() - start,
-        "trials": int(n_trials),
-        "runs": sum(1 for r in records if r.result is not None),
-    }
-    return study, frame
+                value = objective_mod.score(rows[i], self.obj, self.base.T)
+            self.study.tell(trial, value)
+            values.append(value)
+        self.t_sampler += time.perf_counter() - t0
+        if self.writer is not None:
+            for rec in self.records[-(len(runs) + len(errors)) :]:
+                self.writer.add(rec)
+        self.trials_run += len(trials)
+        return values
+
+    def run(self, size: int, threads=None, simulate_batch=None) -> list[float]:
+        """One batch of ``size`` trials in one kernel call; returns their scores."""
+        if simulate_batch is None:
+            from aofstsm.engine.run import simulate_batch
+        configs = self.prepare(size)
+        t0 = time.perf_counter()
+        batch = simulate_batch(configs, threads=threads) if configs else []
+        return self.finish(batch, time.perf_counter() - t0)
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+
+    def frame(self):
+        """The trials so far (:func:`trials_frame`), with ``attrs["timing"]``."""
+        frame = trials_frame(self.records, self.study, self.obj)
+        frame.attrs["timing"] = {
+            "sampler_s": self.t_sampler,
+            "kernel_s": self.t_kernel,
+            "total_s": time.perf_counter() - self.start,
+            "trials": int(self.trials_run),
+            "runs": sum(1 for r in self.records if r.result is not None),
+        }
+        return frame
+
+
+def run_sessions(sessions: Sequence[TuningSession], size: int, threads=None) -> None:
+    """One batch of ``size`` trials for each of ``sessions`` (e.g. one per sampler seed), all
+    simulated in one kernel call; the call's time is shared among them by their runs."""
+    from aofstsm.engine.run import simulate_batch
+
+    configs = [s.prepare(size) for s in sessions]
+    every = [c for cs in configs for c in cs]
+    t0 = time.perf_counter()
+    batch = simulate_batch(every, threads=threads) if every else []
+    wall = time.perf_counter() - t0
+    k = 0
+    for s, cs in zip(sessions, configs, strict=True):
+        s.finish(batch[k : k + len(cs)], wall * len(cs) / max(len(every), 1))
+        k += len(cs)
 
 
 def evaluate(configs, seeds=tuple(range(100, 110)), *, threads=None):
