@@ -2,6 +2,8 @@
 study through Hydra's basic launcher, and ``aofstsm.tune``; the sampler's own time apart.
 
     NUMBA_CACHE_DIR=<warm cache> python benchmarks/tuning.py [--trials 1000] [--basic 40]
+    NUMBA_CACHE_DIR=<warm cache> python benchmarks/tuning.py --sessions-only --sessions 5 \
+        --trials 128 --batch 32
 
 One after another, on the same machine, all with T = 10 s, the 2-DOF arm, SF AOFSTSM,
 ``memory=soe`` (the fastest memory), time series off, 7 gains searched (N, k1, k2, k̄1, k̄2, β, ν):
@@ -17,6 +19,11 @@ One after another, on the same machine, all with T = 10 s, the 2-DOF arm, SF AOF
    ``aofstsm.tuning.samplers.BatchTPESampler``
    (used by all three forms above: Optuna's TPE, fitted once per batch, the same samples) and
    with Optuna's own ``TPESampler``.
+
+6. *sessions* (``--sessions S``, S > 0; ``--sessions-only`` skips 1–5): S sampler seeds of the
+   same study, ``<trials>`` each in batches of ``<batch>``, every seed's batch in one kernel
+   call (``aofstsm.tuning.search.run_sessions``, as the tuned comparison runs them) against one
+   call per seed and batch (``TuningSession.run``); the same trials either way.
 
 Ratios are of trials/s measured in this one run. Not a test: no timing is asserted.
 """
@@ -114,6 +121,39 @@ def sampler_alone(n_trials: int, batch: int, seed: int = 1, stock: bool = False)
     return time.perf_counter() - start
 
 
+def sessions(n_seeds: int, n_trials: int, batch: int, T: float) -> dict:
+    """Wall time of ``n_seeds`` studies of ``n_trials``: every seed's batch in one kernel call,
+    then one call per seed and batch (fresh studies, the same seeds)."""
+    import optuna
+
+    import aofstsm
+    from aofstsm.tuning import objective as ob
+    from aofstsm.tuning.search import TuningSession, distribution, run_sessions
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    base = aofstsm.RunConfig().replace(**{"T": T, "memory.kind": "soe", "output.timeseries": False})
+    dists = {k: distribution(v) for k, v in TUNE_SPACE.items()}
+    obj = ob.from_app({"metric": "rmse_after"})
+    out = {}
+    for mode in ("one call per batch", "one call per seed and batch"):
+        studies = [TuningSession(base, dists, obj, "tpe", s, batch) for s in range(n_seeds)]
+        start = time.perf_counter()
+        for done in range(0, n_trials, batch):
+            size = min(batch, n_trials - done)
+            if mode == "one call per batch":
+                run_sessions(studies, size)
+            else:
+                for st in studies:
+                    st.run(size)
+        out[mode] = time.perf_counter() - start
+        kernel = sum(st.t_kernel for st in studies)
+        print(
+            f"{n_seeds} seeds x {n_trials} trials, {mode}: {out[mode]:.1f} s "
+            f"(kernel {kernel:.1f} s)"
+        )
+    return out
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description="TPE trials/s: batch vs basic vs aofstsm.tune")
     parser.add_argument("--trials", type=int, default=1000)
@@ -121,7 +161,21 @@ def main(argv=None) -> dict:
     parser.add_argument("--basic", type=int, default=40, help="trials under the basic launcher")
     parser.add_argument("--T", type=float, default=10.0)
     parser.add_argument("--json", default=None, help="also write the numbers here")
+    parser.add_argument("--sessions", type=int, default=0, help="sampler seeds of section 6")
+    parser.add_argument("--sessions-only", action="store_true", help="only section 6")
     args = parser.parse_args(argv)
+    if args.sessions_only:
+        from aofstsm.engine.run import ensure_compiled
+
+        ensure_compiled()
+        loads = {"start": load_average()}
+        got = sessions(max(args.sessions, 1), args.trials, args.batch, args.T)
+        loads["end"] = load_average()
+        print(f"load average (1, 5, 15 min): {loads}")
+        out = {"sessions_s": got, "load_average_1_5_15": loads}
+        if args.json:
+            Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        return out
 
     import numba
 
@@ -179,6 +233,7 @@ def main(argv=None) -> dict:
         f"{stock:.1f} s)"
     )
 
+    session_s = sessions(args.sessions, args.trials, args.batch, args.T) if args.sessions else {}
     rate = {"batch": args.trials / batch, "basic": args.basic / basic, "tune": args.trials / tune_s}
     out = {
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, numba threads "
@@ -203,6 +258,7 @@ def main(argv=None) -> dict:
         "batch_over_basic": rate["batch"] / rate["basic"],
         "tune_over_basic": rate["tune"] / rate["basic"],
         "tune_over_batch": rate["tune"] / rate["batch"],
+        "sessions_s": session_s,
     }
     print()
     print("| measure | value |")

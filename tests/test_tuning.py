@@ -77,6 +77,38 @@ def test_scores_and_penalty_bands():
     assert ob.invalid_score(maxi) == -3 * P
 
 
+def test_chattering_limit_scores_a_penalty_band_above_its_bound():
+    obj = ob.from_app({"chattering_limit": 2.0})
+    ok = {"status": "ok", "t_stop": 10.0, "rmse_after": 0.01, "chattering_hf": 1.0}
+    assert ob.score([ok], obj, 10.0) == 0.01
+    assert ob.score([{**ok, "chattering_hf": 2.0}], obj, 10.0) == 0.01  # at the bound: within
+    assert ob.score([{**ok, "chattering_hf": 3.0}], obj, 10.0) == pytest.approx(1.5 * P)
+    assert ob.score([{**ok, "chattering_hf": 1e9}], obj, 10.0) == pytest.approx(2 * P)
+    assert ob.score([{**ok, "chattering_hf": math.nan}], obj, 10.0) == 2 * P  # unresolved: over
+    # with a torque limit too, the bound exceeded more sets the score
+    both = ob.from_app({"chattering_limit": 2.0, "torque_limit": 100.0})
+    row = {**ok, "chattering_hf": 2.5, "peak_torque": 170.0}
+    assert ob.score([row], both, 10.0) == pytest.approx(1.7 * P)
+    assert ob.score([{**row, "chattering_hf": 3.6}], both, 10.0) == pytest.approx(1.8 * P)
+    # without the bound chattering never enters the score (the defaults' scores unchanged)
+    assert ob.score([{**ok, "chattering_hf": 1e9}], ob.from_app({}), 10.0) == 0.01
+
+
+def test_chattering_bound_of_the_study_settings():
+    from aofstsm.study.comparison import chattering_bound
+
+    tau = (10.0, 90.0)
+    assert chattering_bound({"chattering_limit": {"fraction": 0.01}}, tau) == pytest.approx(0.9)
+    assert chattering_bound({"chattering_limit": None}, tau) is None
+    assert chattering_bound({}, tau) is None
+    for bad in ({"fraction": 0.0}, {"fraction": "x"}, {"factor": 0.01}, 0.01):
+        with pytest.raises(ConfigError) as err:
+            chattering_bound({"chattering_limit": bad}, tau)
+        assert err.value.field == "study.chattering_limit.fraction"
+    with pytest.raises(ConfigError, match="torque_limit"):
+        chattering_bound({"chattering_limit": {"fraction": 0.01}}, None)
+
+
 def test_robust_multi_and_per_joint_scores():
     rows = [
         {"status": "ok", "rmse_after": a, "rmse_after_j2": 2 * a, "chattering": 10 * a}
@@ -103,6 +135,8 @@ def test_robust_multi_and_per_joint_scores():
         ({"seeds": [1, 1]}, "objective.seeds"),
         ({"aggregate": "median"}, "objective.aggregate"),
         ({"torque_limit": -1.0}, "objective.torque_limit"),
+        ({"chattering_limit": 0.0}, "objective.chattering_limit"),
+        ({"chattering_limit": math.inf}, "objective.chattering_limit"),
         ({"penalty": 0.0}, "objective.penalty"),
         ({"bogus": 1}, "objective.bogus"),
     ],
@@ -436,6 +470,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
             base = base.replace(**{"actuator.kind": "limited", "actuator.tau_max": tau})
             again = aofstsm.simulate(apply_params(base, json.loads(t["params"])))
             assert again.overall["rmse_after"] == pytest.approx(t["best_value"], rel=1e-9)
+            # within the preset's chattering bound: 1 % of the largest joint's saturation
+            assert again.overall["chattering_hf"] <= 0.01 * max(tau)
     assert held["plant.m1"].nunique() > 1  # the plant split draws the plant
     # generalisation gap: held-out mean over tuned-set mean, per split
     gap = pd.read_parquet(tmp_path / "generalisation.parquet")

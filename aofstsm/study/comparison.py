@@ -148,6 +148,31 @@ def saturation(settings: dict, config: RunConfig) -> tuple[float, ...] | None:
     return cv.torque_limits(config, float(factor))
 
 
+def chattering_bound(settings: dict, tau_max) -> float | None:
+    """The single-objective tuning's bound on ``chattering_hf`` [N·m]
+    (``objective.chattering_limit``, :mod:`aofstsm.tuning.objective`) from
+    ``study.chattering_limit``: ``fraction`` × the largest joint's saturation ``tau_max``
+    (None: no bound)."""
+    rule = settings.get("chattering_limit")
+    if rule is None:
+        return None
+    fraction = rule.get("fraction") if isinstance(rule, dict) else None
+    if not (
+        isinstance(fraction, (int, float))
+        and not isinstance(fraction, bool)
+        and math.isfinite(fraction)
+        and fraction > 0
+    ):
+        raise ConfigError(
+            "study.chattering_limit.fraction", fraction, "a number > 0 (or chattering_limit null)"
+        )
+    if tau_max is None:
+        raise ConfigError(
+            "study.chattering_limit", rule, "null without study.torque_limit (its reference)"
+        )
+    return float(fraction) * max(float(t) for t in tau_max)
+
+
 def _sampler_seeds(settings: dict) -> list[int]:
     seeds = settings.get("sampler_seeds")
     seeds = [settings["seed"]] if seeds is None else seeds
@@ -355,6 +380,9 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
             bases[case] = bases[case].replace(
                 **{"actuator.kind": "limited", "actuator.tau_max": tau_max}
             )
+        limit = chattering_bound(settings, tau_max)
+        if limit is not None:
+            objectives[case] = ob.from_app({**objectives[case].__dict__, "chattering_limit": limit})
         for key in space_of(settings, case):
             apply_params(bases[case], {key: 1.0})  # every searched key exists
         heldout_samples(settings, case, bases[case])
@@ -462,6 +490,7 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         "k": settings.get("k", 1.0),
         "objective": objectives[cases[0]].__dict__,
         "torque_limit": settings.get("torque_limit"),
+        "chattering_limit": settings.get("chattering_limit"),
         "tau_max": list(tau_max) if tau_max is not None else None,
         "plateau_rule": cv.PLATEAU_RULE,
         "wall_s": wall,
@@ -494,7 +523,8 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
     ]
     files.append(write_text(report(out), out / "REPORT.md"))
     log(
-        f"{name}: {len(cases)} cases x {len(sampler_seeds)} sampler seeds x {n_trials} trials, "
+        f"{name}: {len(cases)} cases x {len(sampler_seeds)} sampler seeds x {n_trials} to "
+        f"{max_trials} trials ({int(sum(r['plateau'] for r in tuned_rows))} reached the plateau), "
         f"held-out {len(heldout)} samples per split; {wall:.1f} s -> {out}"
     )
     return StudyOutcome(name, table, files)
@@ -584,6 +614,7 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                     "metric": metrics,
                     "direction": ["minimize", "minimize"],
                     "seeds": None,
+                    "chattering_limit": None,  # the front is the whole trade-off
                 }
             )
             dists = {k: distribution(v) for k, v in space_of(settings, case).items()}
@@ -889,6 +920,7 @@ _META_KEYS = (
     "k",
     "objective",
     "torque_limit",
+    "chattering_limit",
     "tau_max",
     "plateau_rule",
     "wall_s",
@@ -972,7 +1004,16 @@ def report(out, command: str | None = None) -> str:
         f"- **Objective:** `{obj['metric']}` (RMSE after the transient, overall), minimised. "
         f"Failures score a penalty (p = {obj['penalty']:.0e}: diverged (2p, 3p], refused 3p; "
         f"`aofstsm/tuning/objective.py`). Noisy cases score {m['aggregate']} (k = {m['k']}) over "
-        f"tuning seeds {m['tuning_seeds']}.",
+        f"tuning seeds {m['tuning_seeds']}."
+        + (
+            f" Chattering bound: a run whose `chattering_hf` (RMS torque above "
+            f"{_num(m.get('chattering_cutoff'))} Hz) exceeds {obj['chattering_limit']:.3g} N·m "
+            f"({(m.get('chattering_limit') or {}).get('fraction', '?')} × the largest joint's "
+            "saturation) scores a penalty in (p, 2p], so the tuned gains are the best tracking "
+            "among gains that do not chatter above it."
+            if obj.get("chattering_limit")
+            else " Chattering does not enter this score (the Pareto fronts weigh it)."
+        ),
     ]
     if tau:
         lines.append(
@@ -1044,9 +1085,15 @@ def report(out, command: str | None = None) -> str:
         lines.append(claims_markdown(claims))
     lines += [
         "",
-        "Claims 2–3 under tuned gains are verdicts on the RMSE-optimal gains of each controller:"
-        " the single-objective tuning does not weigh chattering (the saturation bounds the "
-        "torque); the Pareto fronts below show the whole trade-off.",
+        (
+            "Claims 2–3 under tuned gains are verdicts on each controller's best-tracking gains "
+            "among those within the chattering bound (the saturation bounds the torque); the "
+            "Pareto fronts below show the whole trade-off."
+            if obj.get("chattering_limit")
+            else "Claims 2–3 under tuned gains are verdicts on the RMSE-optimal gains of each "
+            "controller: the single-objective tuning does not weigh chattering (the saturation "
+            "bounds the torque); the Pareto fronts below show the whole trade-off."
+        ),
         "",
         "## Tuned gains and held-out metrics (mean ± std over every held-out split)",
         "",

@@ -16,6 +16,10 @@ the batch launcher and :func:`aofstsm.tuning.search.tune`:
     robust score of a minimised metric (mean − k · std when maximising).
 ``torque_limit``
     null, or a peak-torque bound [N·m] (the ``peak_torque`` metric, max over joints).
+``chattering_limit``
+    null, or a bound [N·m] on ``chattering_hf`` (the RMS of the applied torque through a
+    2nd-order Butterworth high-pass at ``metrics.chattering_cutoff``, docs/model.md §8, overall):
+    a tracking objective that chattering above the bound cannot win.
 ``penalty``
     The penalty scale p > 0 (default 1e6, above any finite metric of a tracking run).
 
@@ -26,6 +30,9 @@ run                                        score
 =========================================  ============================================
 ok, peak torque within the limit           the metric
 ok, peak torque P over the limit P_max     p · (1 + min(P / P_max − 1, 1)), in (p, 2p]
+ok, chattering_hf C over its limit C_max   p · (1 + min(C / C_max − 1, 1)), in (p, 2p]
+                                           (the larger of the two where both are over; a
+                                           NaN chattering_hf, dt too coarse, counts as over)
 ok but the metric is not finite            2p (e.g. ``convergence_time`` of a run that
                                            never converges)
 diverged at t_stop                         p · (3 − t_stop / T), in (2p, 3p]: later is better
@@ -64,6 +71,7 @@ class ObjectiveConfig:
     k: float = 1.0
     torque_limit: Any = None
     penalty: float = 1.0e6
+    chattering_limit: Any = None
 
     @property
     def metrics(self) -> list[str]:
@@ -140,6 +148,16 @@ def from_app(data: Mapping | ObjectiveConfig | None) -> ObjectiveConfig:
         and lim > 0
     ):
         raise ConfigError("objective.torque_limit", lim, "null or a finite number > 0 [N·m]")
+    lim = obj.chattering_limit
+    if lim is not None and not (
+        isinstance(lim, (int, float))
+        and not isinstance(lim, bool)
+        and math.isfinite(lim)
+        and lim > 0
+    ):
+        raise ConfigError(
+            "objective.chattering_limit", lim, "null or a finite number > 0 [N·m] (chattering_hf)"
+        )
     if not (
         isinstance(obj.penalty, (int, float)) and math.isfinite(obj.penalty) and obj.penalty > 0
     ):
@@ -190,8 +208,15 @@ def run_score(row: Mapping, obj: ObjectiveConfig, T: float) -> list[float]:
             raise KeyError(f"objective.metric {name!r}: no such column in the run's row")
         value = float(value)
         peak = float(row.get("peak_torque", 0.0))
+        over = 0.0  # how far over its limit the worse bound is (0: within both)
         if obj.torque_limit is not None and peak > obj.torque_limit:
-            out.append(sign * p * (1.0 + min(peak / obj.torque_limit - 1.0, 1.0)))
+            over = peak / obj.torque_limit - 1.0
+        if obj.chattering_limit is not None:
+            hf = float(row.get("chattering_hf", math.nan))
+            if not hf <= obj.chattering_limit:  # NaN counts as over (1: the band's top)
+                over = max(over, hf / obj.chattering_limit - 1.0 if math.isfinite(hf) else 1.0)
+        if over > 0.0:
+            out.append(sign * p * (1.0 + min(over, 1.0)))
         elif not math.isfinite(value):
             out.append(sign * 2.0 * p)
         else:

@@ -181,9 +181,10 @@ def apply_params(base: RunConfig, params: Mapping) -> RunConfig:
 
 
 def make_sampler(sampler, seed: int | None, batch_size: int = 50):
-    """An Optuna sampler: a name (``tpe``, ``cmaes``, ``random``, ``nsga2``: one generation of
-    ``batch_size`` per batch) or an instance. For two or more metrics prefer ``nsga2``: optuna
-    2.10's multi-objective TPE costs time quadratic in the trials."""
+    """An Optuna sampler: a name (``tpe``, ``tpe_multivariate``: TPE over the joint space,
+    ``cmaes``, ``random``, ``nsga2``: one generation of ``batch_size`` per batch) or an
+    instance. For two or more metrics prefer ``nsga2``: optuna 2.10's multi-objective TPE costs
+    time quadratic in the trials."""
     import optuna
 
     if not isinstance(sampler, str):
@@ -192,13 +193,21 @@ def make_sampler(sampler, seed: int | None, batch_size: int = 50):
         from aofstsm.tuning.samplers import BatchTPESampler
 
         return BatchTPESampler(seed=seed)
+    if sampler == "tpe_multivariate":  # one joint Parzen estimator over every parameter
+        from aofstsm.tuning.samplers import BatchTPESampler
+
+        with warnings.catch_warnings():  # optuna 2.10 marks multivariate experimental
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return BatchTPESampler(seed=seed, multivariate=True)
     if sampler == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=seed)
     if sampler == "random":
         return optuna.samplers.RandomSampler(seed=seed)
     if sampler == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed, population_size=max(2, batch_size))
-    raise ConfigError("sampler", sampler, "tpe, cmaes, random, nsga2 or an optuna sampler")
+    raise ConfigError(
+        "sampler", sampler, "tpe, tpe_multivariate, cmaes, random, nsga2 or an optuna sampler"
+    )
 
 
 # --------------------------------------------------------------------------------------------

@@ -12,8 +12,9 @@ defaults:
   - override /output: summary
   - override /actuator: limited  # tau_max per joint set by study.torque_limit (below)
 
-# The objective every case is tuned on: RMSE after 1 s. The torque bound is the actuator's
-# saturation in the loop (study.torque_limit), not a penalty.
+# The objective every case is tuned on: RMSE after 1 s, among gains within the chattering bound
+# (study.chattering_limit). The torque bound is the actuator's saturation in the loop
+# (study.torque_limit), not a penalty.
 objective:
   metric: rmse_after
   direction: minimize
@@ -34,7 +35,7 @@ study:
   # best-so-far over the sampler seeds improves < 1 % over the last 25 % of the trials,
   # aofstsm.tuning.convergence.PLATEAU_RULE), up to max_trials (null: n_trials, fixed).
   n_trials: 128
-  max_trials: 192
+  max_trials: 256
   batch_size: 32         # trials per sampler seed and TPE fit; every seed's batch in one call
   sampler: tpe
   seed: 2024             # the held-out draws
@@ -46,6 +47,12 @@ study:
   # trajectory on the nominal plant (aofstsm.tuning.convergence.torque_limits)
   torque_limit:
     factor: 2.0
+  # The single-objective tuning's chattering bound: objective.chattering_limit [N m] on
+  # chattering_hf (the RMS of the applied torque above metrics.chattering_cutoff = 50 Hz) =
+  # fraction x the largest joint's tau_max above (1 % of it: 0.94 N m on the paper's arm).
+  # Gains that chatter more score a penalty. The Pareto studies have no bound.
+  chattering_limit:
+    fraction: 0.01
   # Held-out splits, each its own: noise seeds (noisy cases only: without noise a seed changes
   # nothing), initial condition, trajectory (random sines), plant (±20 % on m1 … l2), drawn
   # from `seed`; n samples per split and case.
@@ -53,7 +60,7 @@ study:
                   115, 116, 117, 118, 119]
   heldout_splits: [noise, initial_condition, trajectory, plant]
   pareto:                # per controller: RMSE after 1 s vs chattering_hf, NSGA-II, one
-    n_trials: 64         # generation of batch_size per sampler seed, every seed in one call
+    n_trials: 128        # generation of batch_size per sampler seed, every seed in one call
     sampler: nsga2
     # settings [feedback, noise]; every controller, the baselines included, in each
     cases: [[state, none], [output, none], [state, paper]]
