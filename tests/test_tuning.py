@@ -546,6 +546,13 @@ def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
         assert batch == stock
         other = study_of(BatchTPESampler(seed=6, n_startup_trials=10), directions)
         assert other != stock
+    # tune's "tpe_multivariate": Optuna's multivariate TPE, the same suggestions, seeded
+    from aofstsm.tuning.search import make_sampler
+
+    with pytest.warns(optuna.exceptions.ExperimentalWarning):
+        stock = study_of(optuna.samplers.TPESampler(seed=5, multivariate=True), ["minimize"])
+    named = study_of(make_sampler("tpe_multivariate", 5), ["minimize"])
+    assert named == stock and named != study_of(BatchTPESampler(seed=5), ["minimize"])
 
 
 @pytest.mark.parametrize(
@@ -598,7 +605,7 @@ def test_evaluate_on_held_out_seeds(compiled):
     assert table.loc[0, "rmse_after_std"] > 0
 
 
-@pytest.mark.parametrize("sampler", ["cmaes", "random", "nsga2"])
+@pytest.mark.parametrize("sampler", ["cmaes", "random", "nsga2", "tpe_multivariate"])
 def test_tune_other_samplers(compiled, sampler):
     space = {"controller.k1": (1.0, 50.0, "log"), "controller.beta": (0.1, 0.99)}
     study, df = aofstsm.tune(

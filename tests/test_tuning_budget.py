@@ -58,6 +58,7 @@ def test_adaptive_budget_with_cap_equal_to_start_is_a_fixed_budget():
     assert sizes == [16] and got["plateau"]
 
 
+@pytest.mark.filterwarnings("ignore:All-NaN slice:RuntimeWarning")
 def test_adaptive_budget_scores_failures_like_the_plateau_rule():
     # every trial failed (NaN): the rule cannot hold, so the budget runs to the cap
     advance, sizes = _curves(lambda s, i: math.nan, seeds=(0, 1, 2))

@@ -65,6 +65,8 @@ AXIS = {
 }
 #: The Pareto studies' two objectives, both minimised.
 PARETO_METRICS = ("rmse_after", "chattering_hf")
+#: Display names of the tuning samplers (aofstsm.tuning.search.make_sampler).
+SAMPLERS = {"tpe": "TPE", "tpe_multivariate": "multivariate TPE", "cmaes": "CMA-ES"}
 #: The held-out splits, each varying one factor (aofstsm.study.compare.FACTORS).
 SPLITS = ("noise", "initial_condition", "trajectory", "plant")
 
@@ -472,7 +474,8 @@ def run(name: str, settings: dict, overrides=(), output_dir="results", log=print
         name, settings, overrides, bases, objectives, tau_max, out
     )
     pareto_wall = time.perf_counter() - t0
-    figures = convergence_figures(curves, {c.name: c for c in cases}, objectives, out)
+    outcomes = {r["case"]: (r["plateau"], r["plateau_improvement"]) for r in tuned_rows}
+    figures = convergence_figures(curves, {c.name: c for c in cases}, objectives, out, outcomes)
     wall = time.perf_counter() - start
     meta = {
         "study": name,
@@ -757,10 +760,12 @@ def pareto_figures(fronts: dict, folder: Path, reference=None) -> list[Path]:
 
 
 def convergence_figures(
-    curves: pd.DataFrame, cases: dict, objectives: dict, out: Path
+    curves: pd.DataFrame, cases: dict, objectives: dict, out: Path, outcomes: dict | None = None
 ) -> list[Path]:
     """One figure per case: best-so-far score against trial, the median and the min–max band
-    over sampler seeds, and the plateau window (:data:`aofstsm.tuning.convergence.PLATEAU_RULE`)."""
+    over sampler seeds, and the plateau window (:data:`aofstsm.tuning.convergence.PLATEAU_RULE`).
+    ``outcomes``: case → (plateau, improvement) as the adaptive budget decided them on the
+    scores with their penalties (default: the rule on the drawn median)."""
     from aofstsm.plotting.draw import (
         controller_color,
         legend_below,
@@ -777,7 +782,7 @@ def convergence_figures(
         c = np.where(c < penalty, c, np.nan)  # failure scores are no point on a log axis
         band = cv.curve_band(c)
         trials = np.arange(1, c.shape[1] + 1)
-        flat, imp = cv.plateau(band["median"])
+        flat, imp = (outcomes or {}).get(name) or cv.plateau(band["median"])
         color = controller_color(case.controller)
         with paper_style():
             fig, axes = new_figure(1, 1, width="one", row_height=2.2)
@@ -992,7 +997,7 @@ def report(out, command: str | None = None) -> str:
         f"seeds {seeds} ({m['cases']} cases: {' / '.join(PRETTY[c] for c in m['controllers'])} × "
         f"{' / '.join(PRETTY[c] for c in m['feedback'])} without noise"
         + (f", {' / '.join(noisy)} also with the paper's noise" if "paper" in m["noise"] else "")
-        + f"), {m['sampler'].upper()} sampler, every seed's batch of "
+        + f"), {SAMPLERS.get(m['sampler'], m['sampler'])} sampler, every seed's batch of "
         f"{m['batch_size']} trials in one kernel call. Wall time {m['wall_s']:.0f} s in all: "
         f"tuning {m['tuning_s']:.0f} s, held-out evaluation {m['heldout_s']:.1f} s, Pareto "
         f"studies {m['pareto_s']:.0f} s. The trials per dimension differ between controllers "

@@ -37,7 +37,9 @@ study:
   n_trials: 128
   max_trials: 256
   batch_size: 32         # trials per sampler seed and TPE fit; every seed's batch in one call
-  sampler: tpe
+  # Optuna's TPE over the joint space (multivariate: one Parzen estimator of every parameter
+  # together; aofstsm.tuning.search.make_sampler); `tpe` fits one per parameter
+  sampler: tpe_multivariate
   seed: 2024             # the held-out draws
   sampler_seeds: [0, 1, 2, 3, 4]
   tuning_seeds: [0, 1]   # noisy cases: the score is mean + k std over these
