@@ -139,3 +139,48 @@ def test_sessions_in_one_kernel_call_give_what_separate_tunes_give(monkeypatch, 
     frame = sessions[0].frame()
     assert frame["trial"].tolist() == list(range(6))
     assert frame.attrs["timing"]["trials"] == 6 and frame.attrs["timing"]["runs"] == 6
+
+
+def test_start_point_round_trips_through_apply_params():
+    """The printed gains as a trial: applied back, they give the base config's values; a value
+    outside its range is clipped to the nearer end; a searched-as-one key whose joints differ is
+    left to the sampler."""
+    from aofstsm.tuning.search import apply_params, start_point
+
+    base = _base().replace(**{"controller.N": (0.5, 5.0), "controller.k2": (3.0, 4.0)})
+    space = {
+        "controller.N[0]": (0.01, 20.0, "log"),
+        "controller.N[1]": (0.01, 50.0, "log"),
+        "controller.k1": (1.0, 1000.0, "log"),
+        "controller.beta": (0.05, 0.99),
+        "controller.nu": (0.5, 0.95),
+    }
+    point = start_point(base, space)
+    assert point == {
+        "controller.N[0]": 0.5,
+        "controller.N[1]": 5.0,
+        "controller.k1": base.controller.k1,
+        "controller.beta": base.controller.beta,
+        "controller.nu": base.controller.nu,
+    }
+    again = apply_params(base, point)
+    assert again.controller == base.controller
+    clipped = start_point(base, {"controller.N[1]": (0.01, 2.0), "controller.k1": (100.0, 200.0)})
+    assert clipped == {"controller.N[1]": 2.0, "controller.k1": 100.0}
+    assert start_point(base, {"controller.k2": (0.5, 500.0, "log")}) == {}  # (3, 4): not one
+    assert start_point(base, {"controller.k2[1]": (0.5, 500.0, "log")}) == {"controller.k2[1]": 4.0}
+
+
+def test_enqueued_start_point_is_every_sessions_first_trial():
+    from aofstsm.tuning import objective as ob
+    from aofstsm.tuning.search import TuningSession, distribution
+
+    space = {"controller.k1": (1.0, 50.0, "log"), "controller.beta": (0.05, 0.99)}
+    dists = {k: distribution(v) for k, v in space.items()}
+    first = {"controller.k1": 7.0, "controller.beta": 0.5}
+    obj = ob.from_app({"metric": "rmse_after"})
+    session = TuningSession(_base(), dists, obj, "tpe", 3, 4, enqueue=[first])
+    configs = session.prepare(4)
+    assert session.study.trials[0].params == first
+    assert configs[0].controller.k1 == 7.0 and configs[0].controller.beta == 0.5
+    assert session.study.trials[1].params != first  # then the sampler's own

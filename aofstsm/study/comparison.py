@@ -217,11 +217,18 @@ def tune_case(settings, case, base, obj, out: Path, log=print):
     adaptive budget (:func:`trial_budget`); returns (tuned config, tuning row, curve rows)."""
     import optuna
 
-    from aofstsm.tuning.search import TuningSession, apply_params, distribution, run_sessions
+    from aofstsm.tuning.search import (
+        TuningSession,
+        apply_params,
+        distribution,
+        run_sessions,
+        start_point,
+    )
 
     start, batch, cap = trial_budget(settings)
     space = space_of(settings, case)
     dists = {k: distribution(v) for k, v in space.items()}
+    first = start_point(base, space)  # every seed's trial 0: the printed gains
     root = out / "trials" / case.name
     seeds = _sampler_seeds(settings)
     stale = _parts(root) + [p for s in seeds for p in _parts(root / f"sampler_seed={s}")]
@@ -238,6 +245,7 @@ def tune_case(settings, case, base, obj, out: Path, log=print):
             s,
             batch,
             root=root / f"sampler_seed={s}",
+            enqueue=[first],
         )
         for s in seeds
     ]
@@ -311,6 +319,7 @@ def tune_case(settings, case, base, obj, out: Path, log=print):
         "sampler_s": timing["sampler_s"],
         "kernel_s": timing["kernel_s"],
         "params": json.dumps(trial.params),
+        "start_point": json.dumps(first),
         "at_bound": json.dumps(at_bound(trial.params, space)),
     }
     return apply_params(base, trial.params), row, rows
@@ -595,7 +604,13 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
     seed, with ``pareto`` for the pooled front) and one figure per setting."""
     import optuna
 
-    from aofstsm.tuning.search import TuningSession, distribution, pareto_mask, run_sessions
+    from aofstsm.tuning.search import (
+        TuningSession,
+        distribution,
+        pareto_mask,
+        run_sessions,
+        start_point,
+    )
 
     p_set = settings.get("pareto") or {}
     metrics = list(PARETO_METRICS)
@@ -621,12 +636,15 @@ def pareto_studies(name, settings, overrides, bases, objectives, tau_max, out: P
                 }
             )
             dists = {k: distribution(v) for k, v in space_of(settings, case).items()}
+            first = start_point(base, space_of(settings, case))  # trial 0: the printed gains
             seeds = _sampler_seeds(settings)
             verbosity = optuna.logging.get_verbosity()
             optuna.logging.set_verbosity(optuna.logging.WARNING)
             try:
                 sessions = [
-                    TuningSession(base, dists, obj, p_set.get("sampler", "nsga2"), s, batch)
+                    TuningSession(
+                        base, dists, obj, p_set.get("sampler", "nsga2"), s, batch, enqueue=[first]
+                    )
                     for s in seeds
                 ]
                 done = 0
@@ -1069,7 +1087,9 @@ def report(out, command: str | None = None) -> str:
         f"{n_flat} of {len(tuning)} cases reach the plateau within the budget; the others "
         "stopped at the cap ('(cap)' in the table). A case without a plateau is a lower bound "
         "on what its controller can do: its verdicts under tuned gains could change with more "
-        "trials. "
+        "trials. Trial 0 of every seed is the case's printed gains (each clipped into its "
+        "range), so the tuned gains score at least as well as the printed ones on the tuning "
+        "condition. "
         "'Best at a bound' lists the parameters of the best trial within 2 % of an end of their "
         "range (log coordinates for a log range), where the optimum may lie outside the search "
         "space.",

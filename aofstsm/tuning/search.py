@@ -329,8 +329,9 @@ class TuningSession:
     sessions in one kernel call (:func:`run_sessions`).
 
     ``base`` is validated, ``dists`` are Optuna distributions (:func:`distribution`), ``obj`` a
-    validated :class:`~aofstsm.tuning.objective.ObjectiveConfig`. A batch is :meth:`prepare`
-    (ask, build the runs), one kernel call, then :meth:`finish` (score, tell, write).
+    validated :class:`~aofstsm.tuning.objective.ObjectiveConfig`; ``enqueue``: parameter dicts
+    the first trials take, in order (:func:`start_point`). A batch is :meth:`prepare` (ask,
+    build the runs), one kernel call, then :meth:`finish` (score, tell, write).
     """
 
     def __init__(
@@ -345,6 +346,7 @@ class TuningSession:
         study_name=None,
         root=None,
         *,
+        enqueue=(),
         optuna=None,
     ):
         if optuna is None:
@@ -357,6 +359,10 @@ class TuningSession:
             study_name=study_name,
             load_if_exists=storage is not None,
         )
+        with warnings.catch_warnings():  # optuna 2.10 marks enqueue_trial experimental
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            for params in enqueue:  # the first trials asked (e.g. the printed gains)
+                self.study.enqueue_trial(dict(params))
         self.start = time.perf_counter()
         self.t_sampler = self.t_kernel = 0.0
         self.records: list[dataset.Record] = []
@@ -450,6 +456,33 @@ class TuningSession:
             "runs": sum(1 for r in self.records if r.result is not None),
         }
         return frame
+
+
+def start_point(base: RunConfig, space: Mapping) -> dict:
+    """The values of ``base`` (e.g. the printed gains) at the searched keys of ``space``, each
+    clipped into its range: a first trial that makes the tuned gains at least as good as
+    ``base`` on the tuning objective, wherever ``base`` lies inside the space. A key whose
+    joints differ in ``base`` but is searched as one number is left to the sampler."""
+    out = {}
+    for key, spec in space.items():
+        m = _INDEXED.match(key)
+        v = _current(base, key if m is None else m["key"])
+        if m is not None and not np.isscalar(v):
+            v = v[int(m["index"])]
+        if not np.isscalar(v):
+            if len(set(v)) != 1:
+                continue
+            v = v[0]
+        if isinstance(spec, list):  # categorical: only one of its choices
+            if v in spec:
+                out[key] = v
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+            continue
+        if isinstance(spec, tuple) and len(spec) in (2, 3):
+            v = min(max(float(v), float(spec[0])), float(spec[1]))
+            out[key] = int(round(v)) if spec[2:] == ("int",) else v
+    return out
 
 
 def run_sessions(sessions: Sequence[TuningSession], size: int, threads=None) -> None:
