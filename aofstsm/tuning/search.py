@@ -469,6 +469,8 @@ def start_point(base: RunConfig, space: Mapping) -> dict:
         v = _current(base, key if m is None else m["key"])
         if m is not None and not np.isscalar(v):
             v = v[int(m["index"])]
+        if v is None:  # unset (the member derives it): left to the sampler
+            continue
         if not np.isscalar(v):
             if len(set(v)) != 1:
                 continue

@@ -62,7 +62,7 @@ study:
                   115, 116, 117, 118, 119]
   heldout_splits: [noise, initial_condition, trajectory, plant]
   pareto:                # per controller: RMSE after 1 s vs chattering_hf, NSGA-II, one
-    n_trials: 128        # generation of batch_size per sampler seed, every seed in one call
+    n_trials: 96         # generation of batch_size per sampler seed, every seed in one call
     sampler: nsga2
     # settings [feedback, noise]; every controller, the baselines included, in each
     cases: [[state, none], [output, none], [state, paper]]
