@@ -4,11 +4,12 @@
     python experiments/tuned_comparison.py [--out DIR] --report-only   # REPORT.md from Parquet
 
 Tunes AOFSTSM, OFSTSM, FONFTSM (SF/OF x no noise/paper noise) and the baselines STA, BL-SMC and
-CT-PD (SF/OF, no noise) with the same budget over several sampler seeds, under an in-loop torque
-saturation from the arm; re-runs printed and tuned gains on held-out splits, checks the paper's
-claims under both, draws each controller's Pareto front and the best-so-far curves, and writes
-everything (Parquet, PNG, REPORT.md) into ``experiments/results/tuned_comparison/``; then
-regenerates ``experiments/TUNED.md`` from that report. With ``--out`` nothing committed is
+CT-PD (SF/OF, no noise) with the same budget rule over several sampler seeds (batches added until
+the plateau rule holds, up to a cap), under an in-loop torque saturation from the arm and a
+chattering bound; re-runs printed and tuned gains on held-out splits, checks the paper's claims
+under both, draws each controller's Pareto fronts (three settings) and the best-so-far curves,
+and writes everything (Parquet, PNG, REPORT.md) into ``experiments/results/tuned_comparison/``;
+then regenerates ``experiments/TUNED.md`` from that report. With ``--out`` nothing committed is
 touched.
 """
 

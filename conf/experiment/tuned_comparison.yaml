@@ -1,7 +1,7 @@
 # @package _global_
 # The fair comparison: AOFSTSM, OFSTSM, FONFTSM and the baselines STA, boundary-layer SMC and
 # computed-torque PD, each in SF and OF, each tuned on every parameter it reads with the same
-# trial budget, sampler and objective over several sampler seeds, under an in-loop torque
+# budget rule, sampler and objective over several sampler seeds, under an in-loop torque
 # saturation from the arm, then re-run on held-out splits (aofstsm/study/comparison.py):
 #   python experiments/tuned_comparison.py        # -> experiments/results/tuned_comparison/
 #   aofstsm experiment=tuned_comparison           # the same, into Hydra's run folder
