@@ -77,6 +77,38 @@ def test_scores_and_penalty_bands():
     assert ob.invalid_score(maxi) == -3 * P
 
 
+def test_chattering_limit_scores_a_penalty_band_above_its_bound():
+    obj = ob.from_app({"chattering_limit": 2.0})
+    ok = {"status": "ok", "t_stop": 10.0, "rmse_after": 0.01, "chattering_hf": 1.0}
+    assert ob.score([ok], obj, 10.0) == 0.01
+    assert ob.score([{**ok, "chattering_hf": 2.0}], obj, 10.0) == 0.01  # at the bound: within
+    assert ob.score([{**ok, "chattering_hf": 3.0}], obj, 10.0) == pytest.approx(1.5 * P)
+    assert ob.score([{**ok, "chattering_hf": 1e9}], obj, 10.0) == pytest.approx(2 * P)
+    assert ob.score([{**ok, "chattering_hf": math.nan}], obj, 10.0) == 2 * P  # unresolved: over
+    # with a torque limit too, the bound exceeded more sets the score
+    both = ob.from_app({"chattering_limit": 2.0, "torque_limit": 100.0})
+    row = {**ok, "chattering_hf": 2.5, "peak_torque": 170.0}
+    assert ob.score([row], both, 10.0) == pytest.approx(1.7 * P)
+    assert ob.score([{**row, "chattering_hf": 3.6}], both, 10.0) == pytest.approx(1.8 * P)
+    # without the bound chattering never enters the score (the defaults' scores unchanged)
+    assert ob.score([{**ok, "chattering_hf": 1e9}], ob.from_app({}), 10.0) == 0.01
+
+
+def test_chattering_bound_of_the_study_settings():
+    from aofstsm.study.comparison import chattering_bound
+
+    tau = (10.0, 90.0)
+    assert chattering_bound({"chattering_limit": {"fraction": 0.01}}, tau) == pytest.approx(0.9)
+    assert chattering_bound({"chattering_limit": None}, tau) is None
+    assert chattering_bound({}, tau) is None
+    for bad in ({"fraction": 0.0}, {"fraction": "x"}, {"factor": 0.01}, 0.01):
+        with pytest.raises(ConfigError) as err:
+            chattering_bound({"chattering_limit": bad}, tau)
+        assert err.value.field == "study.chattering_limit.fraction"
+    with pytest.raises(ConfigError, match="torque_limit"):
+        chattering_bound({"chattering_limit": {"fraction": 0.01}}, None)
+
+
 def test_robust_multi_and_per_joint_scores():
     rows = [
         {"status": "ok", "rmse_after": a, "rmse_after_j2": 2 * a, "chattering": 10 * a}
@@ -103,6 +135,8 @@ def test_robust_multi_and_per_joint_scores():
         ({"seeds": [1, 1]}, "objective.seeds"),
         ({"aggregate": "median"}, "objective.aggregate"),
         ({"torque_limit": -1.0}, "objective.torque_limit"),
+        ({"chattering_limit": 0.0}, "objective.chattering_limit"),
+        ({"chattering_limit": math.inf}, "objective.chattering_limit"),
         ({"penalty": 0.0}, "objective.penalty"),
         ({"bogus": 1}, "objective.bogus"),
     ],
@@ -362,7 +396,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     from aofstsm.study import run_study
     from aofstsm.study.comparison import Case, base_config, space_of
     from aofstsm.study.definitions import study_settings
-    from aofstsm.tuning.convergence import torque_limits
+    from aofstsm.tuning.convergence import plateau, torque_limits
     from aofstsm.tuning.search import apply_params
 
     overrides = [
@@ -370,6 +404,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
         "study.feedback=[state]",
         "study.noise=[none]",
         "study.n_trials=6",
+        "study.max_trials=12",
         "study.batch_size=3",
         "study.sampler_seeds=[0,1]",
         "study.heldout_seeds=[1,2]",
@@ -405,13 +440,23 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     }
     # best-so-far curves: the running minimum of each seed's trial scores, in trial order
     curves = pd.read_parquet(tmp_path / "convergence.parquet")
-    assert len(curves) == 3 * 2 * 6
-    for (_, _), g in curves.groupby(["case", "sampler_seed"]):
+    used = dict(zip(tuning["case"], tuning["trials"], strict=True))
+    assert len(curves) == 2 * sum(used.values())
+    for (case, _), g in curves.groupby(["case", "sampler_seed"]):
         g = g.sort_values("trial")
         running = [min(g["value"].iloc[: i + 1]) for i in range(len(g))]
         assert g["best"].tolist() == running
-        trial_rows = g["value"].tolist()
-        assert len(trial_rows) == 6
+        assert len(g) == used[case]
+    # the adaptive budget: 6 trials, then 3 more at a time until the plateau rule holds on the
+    # median curve over the seeds, or the cap of 12
+    for _, t in tuning.iterrows():
+        g = curves[curves["case"] == t["case"]]
+        median = np.median(g.pivot(index="sampler_seed", columns="trial", values="best"), axis=0)
+        assert t["trials"] in (6, 9, 12) and t["plateau"] == plateau(median)[0]
+        assert t["capped"] == (not t["plateau"])
+        assert t["plateau"] or t["trials"] == 12
+        if t["trials"] > 6:  # it did not hold one step earlier
+            assert not plateau(median[: t["trials"] - 3])[0]
     best_of_case = curves.groupby("case")["value"].min()
     for _, t in tuning.iterrows():
         assert t["best_value"] == best_of_case[t["case"]]
@@ -425,6 +470,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
             base = base.replace(**{"actuator.kind": "limited", "actuator.tau_max": tau})
             again = aofstsm.simulate(apply_params(base, json.loads(t["params"])))
             assert again.overall["rmse_after"] == pytest.approx(t["best_value"], rel=1e-9)
+            # within the preset's chattering bound: 1 % of the largest joint's saturation
+            assert again.overall["chattering_hf"] <= 0.01 * max(tau)
     assert held["plant.m1"].nunique() > 1  # the plant split draws the plant
     # generalisation gap: held-out mean over tuned-set mean, per split
     gap = pd.read_parquet(tmp_path / "generalisation.parquet")
@@ -444,7 +491,7 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     assert len(pareto) == 3 and (pareto["sampler_seeds"] == 2).all()
     for case in ("aofstsm_SF_none", "fonftsm_SF_none", "sta_SF_none"):
         f = pd.read_parquet(tmp_path / "pareto" / f"{case}.parquet")
-        v = f[["rmse_after", "chattering"]].to_numpy()
+        v = f[["rmse_after", "chattering_hf"]].to_numpy()
         for k, row in enumerate(v):
             beaten = any(
                 (o[0] <= row[0] and o[1] <= row[1]) and (o[0] < row[0] or o[1] < row[1]) for o in v
@@ -460,7 +507,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     )
     assert all(np.isclose(np.mean(h), m) for h, m in zip(hv, pareto["hypervolume"], strict=True))
     report = (tmp_path / "REPORT.md").read_text()
-    assert "6 trials per case and sampler seed, 2 sampler seeds" in report
+    assert "6 trials per sampler seed, then 3 more per seed at a time" in report
+    assert "up to 12 trials per seed; 2 sampler seeds" in report
     assert "Plateau rule" in report and f"{tau[1]:.3g}" in report
     for _, r in claims.iterrows():  # the verdicts are the claims table's rows
         assert f"| {r['claim']} | {r['case']} | {r['metric']} | {r['a']} | {r['b']} |" in report
@@ -468,7 +516,8 @@ def test_tuned_comparison_study_small(compiled, tmp_path):
     # a rerun replaces its datasets instead of adding to them
     run_study("tuned_comparison", overrides, tmp_path, log=lambda *_: None)
     assert len(load(tmp_path / "heldout")) == 3 * 2 * 4 + 3  # + the tuned set, one run per case
-    assert len(load(tmp_path / "trials" / "aofstsm_SF_none" / "sampler_seed=0")) == 6
+    again = load(tmp_path / "trials" / "aofstsm_SF_none" / "sampler_seed=0")
+    assert len(again) == used["aofstsm_SF_none"]  # the same seeds: the same budget
 
 
 def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
@@ -497,6 +546,13 @@ def test_batch_tpe_sampler_suggests_exactly_what_tpe_does():
         assert batch == stock
         other = study_of(BatchTPESampler(seed=6, n_startup_trials=10), directions)
         assert other != stock
+    # tune's "tpe_multivariate": Optuna's multivariate TPE, the same suggestions, seeded
+    from aofstsm.tuning.search import make_sampler
+
+    with pytest.warns(optuna.exceptions.ExperimentalWarning):
+        stock = study_of(optuna.samplers.TPESampler(seed=5, multivariate=True), ["minimize"])
+    named = study_of(make_sampler("tpe_multivariate", 5), ["minimize"])
+    assert named == stock and named != study_of(BatchTPESampler(seed=5), ["minimize"])
 
 
 @pytest.mark.parametrize(
@@ -549,7 +605,7 @@ def test_evaluate_on_held_out_seeds(compiled):
     assert table.loc[0, "rmse_after_std"] > 0
 
 
-@pytest.mark.parametrize("sampler", ["cmaes", "random", "nsga2"])
+@pytest.mark.parametrize("sampler", ["cmaes", "random", "nsga2", "tpe_multivariate"])
 def test_tune_other_samplers(compiled, sampler):
     space = {"controller.k1": (1.0, 50.0, "log"), "controller.beta": (0.1, 0.99)}
     study, df = aofstsm.tune(
