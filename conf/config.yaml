@@ -43,6 +43,7 @@ objective:
   aggregate: mean      # mean | mean_std (mean + k * std over the seeds)
   k: 1.0
   torque_limit: null   # peak |tau| bound [N m]: over it the trial scores a penalty
+  chattering_limit: null  # chattering_hf bound [N m]: over it the trial scores a penalty
   penalty: 1.0e6       # penalty scale p: over-limit (p, 2p], diverged (2p, 3p], invalid 3p
 
 hydra:
