@@ -176,6 +176,29 @@ def test_no_import_points_up():
     assert upward == []
 
 
+#: The member families' packages: the loop template may import none of them.
+MEMBER_PACKAGES = (
+    "aofstsm.plants",
+    "aofstsm.trajectories",
+    "aofstsm.controllers",
+    "aofstsm.observers",
+    "aofstsm.actuators",
+    "aofstsm.sensors",
+)
+
+
+def _member_imports(graph_of: set[str]) -> list[str]:
+    return sorted(m for m in graph_of if m.startswith(MEMBER_PACKAGES))
+
+
+def test_the_loop_template_imports_no_member():
+    # The code generator supplies every member import (aofstsm/kernels/codegen.py): a member
+    # imported by the template would be compiled into, and keyed in, every kernel.
+    assert _member_imports(GRAPH["aofstsm.kernels.loop_template"]) == []
+    # the check sees a member import where there is one
+    assert _member_imports(GRAPH["aofstsm.controllers.ofstsm"]) == ["aofstsm.controllers.aofstsm"]
+
+
 @pytest.mark.parametrize(
     "module",
     [

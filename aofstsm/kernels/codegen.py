@@ -183,19 +183,19 @@ def source(members: Members) -> str:
     family.resolve("trajectory", members.trajectory)
     family.resolve("plant", members.plant)
     text = _TEMPLATE.read_text()
-
-    def member_line(m):
-        return f"from {mods[m.group(3)]} import {m.group(1)} as {m.group(2)}"
-
-    text = re.sub(
-        r"^from \S+ import (\w+) as (\w+)  # member: (\w+)$", member_line, text, flags=re.M
-    )
-    text = re.sub(
-        r"^(from \S+) import (\w+)  # member: (\w+)$",
-        lambda m: f"from {mods[m.group(3)]} import {m.group(2)}",
+    # The plant's and trajectory's functions, right below the package's imports (the blank
+    # line before the block goes with it: the imports stay one group).
+    text, count = re.subn(
+        r"^\n# <members>\n.*?^# </members>\n",
+        f"from {mods['plant']} import terms as plant_terms\n"
+        f"from {mods['plant']} import work_length as plant_work_length\n"
+        f"from {mods['trajectory']} import desired\n",
         text,
-        flags=re.M,
+        count=1,
+        flags=re.M | re.S,
     )
+    if count != 1:
+        raise RuntimeError("template block <members> not found")
     text, count = re.subn(
         r"^MEMORY_KIND = .*  # constant: .*$",
         f"MEMORY_KIND = {int(members.memory)}",

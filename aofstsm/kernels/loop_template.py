@@ -1,13 +1,14 @@
 """The fused step loop (model §2): the template of every kernel.
 
 :mod:`aofstsm.kernels.codegen` writes one copy of this file per chosen member set (controller,
-observer, trajectory, plant, memory kind): it replaces the lines marked ``# member: FAMILY`` by
-imports from the chosen member modules, the ``# constant:`` lines by the choice's constants and
-the ``# <block>`` … ``# </block>`` blocks by the lines the members' declarations ask for (the
-``dispatch`` block: one branch per controller and observer of the kernel).
-Each copy is compiled with ``cache=True`` on its own, so a call compiles only the members it uses,
-and a user's member gets its own fast, cached kernel. As it stands this file is the kernel of the
-default members (a valid module that ``ruff`` checks; the engine never imports it).
+observer, trajectory, plant, memory kind): it replaces the ``# constant:`` lines by the choice's
+constants and the ``# <block>`` … ``# </block>`` blocks by the lines the members' declarations
+ask for (the ``members`` block: the imports of the chosen plant's and trajectory's functions;
+the ``dispatch`` block: one branch per controller and observer of the kernel). This file names
+no member: the code generator supplies every member import, and its blocks hold placeholders
+(a valid module that ``ruff`` checks; the engine never imports it). Each copy is compiled with
+``cache=True`` on its own, so a call compiles only the members it uses, and a user's member
+gets its own fast, cached kernel.
 
 Per step k (t_k = k h), from the sample taken at the start of the step:
 
@@ -54,9 +55,12 @@ from aofstsm.kernels import layout as L
 from aofstsm.kernels.dynamics import cholesky_solve
 from aofstsm.maths import sig
 from aofstsm.noise import seed_state, standard_normal
-from aofstsm.plants.two_link import terms as plant_terms  # member: plant
-from aofstsm.plants.two_link import work_length as plant_work_length  # member: plant
-from aofstsm.trajectories.paper import desired  # member: trajectory
+
+# <members>
+# The chosen plant's and trajectory's functions, imported here by the code generator (it
+# supplies every member import: this file imports none). Placeholders, so that ruff checks it.
+plant_terms = plant_work_length = desired = None
+# </members>
 
 # <member imports>
 # (a kernel with a non-ideal actuator or sensor imports its functions here)
@@ -74,52 +78,10 @@ SENSOR_STREAM = 0x2545F4914F6CDD1D
 # one kernel, so that a study pays one compilation). Sizes per kind: memory inputs (MEMORY) and
 # state (STATE) of the controller, state (STATE_SIZE) of the observer.
 # <dispatch>
-from aofstsm.controllers.aofstsm import init as controller_init_0  # noqa: E402
-from aofstsm.controllers.aofstsm import step as controller_step_0  # noqa: E402
-from aofstsm.observers.state import advance as observer_advance_0  # noqa: E402
-from aofstsm.observers.state import estimate as observer_estimate_0  # noqa: E402
-from aofstsm.observers.state import init as observer_init_0  # noqa: E402
-
-
-@njit(inline="always")
-def controller_sizes(kind):
-    return 1, 4
-
-
-@njit(inline="always")
-def controller_init(kind, p, state):
-    controller_init_0(p, state)
-
-
-@njit(inline="always")
-def controller_step(
-    kind, p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h
-):
-    return controller_step_0(
-        p, state, e, edot, q_hat, qdot_hat, qddot_hat, qd_ddot, d_int, d_der, i, n, tau_prev, h
-    )
-
-
-@njit(inline="always")
-def observer_size(kind):
-    return 1
-
-
-@njit(inline="always")
-def observer_init(kind, p, state, y_i, qdot_i):
-    observer_init_0(p, state, y_i, qdot_i)
-
-
-@njit(inline="always")
-def observer_estimate(kind, p, state, y_i, qdot_i, h):
-    return observer_estimate_0(p, state, y_i, qdot_i, h)
-
-
-@njit(inline="always")
-def observer_advance(kind, p, state, y_i, h):
-    observer_advance_0(p, state, y_i, h)
-
-
+# (the code generator writes one branch per controller and observer of the kernel here, each
+# calling its member's contract functions; placeholders, so that ruff checks this file)
+controller_sizes = controller_init = controller_step = None
+observer_size = observer_init = observer_estimate = observer_advance = None
 # </dispatch>
 
 
