@@ -39,6 +39,11 @@ Controller contract (``family = "controller"``), per joint i of n:
   a member evaluate the terms (:mod:`aofstsm.kernels.codegen`'s ``model`` blocks); the model
   is the run's own plant row (a perfect model). Example: ``controllers/computed_torque.py``.
 
+The functions of every contract are module-level Numba functions, with exactly the arguments
+named above (:data:`SIGNATURES`; checked before anything compiles, as are the declarations'
+shapes and the globals Numba cannot type): a member that breaks its contract is refused in one
+line naming its file, line and rule, and ``aofstsm`` exits 2.
+
 Every member may also declare:
 
 - ``LABEL``: its display name in figures, tables and study labels (``"AOFSTSM"``, ``"SF"``);
@@ -56,13 +61,40 @@ Trajectory contract (``family = "trajectory"``):
 - ``desired(t, params, qd, qd_dot, qd_ddot)``: ``@njit``; writes q_d, q̇_d, q̈_d (n,) at t from
   the run's (n, K) block.
 
-Plant contract (``family = "plant"``): ``terms(p, q, qdot, M, bias, work)`` (``@njit``, M(q) and
-C q̇ + G + d), ``work_length(n)`` (``@njit``, float scratch allocated once per run).
+Plant contract (``family = "plant"``, chosen by ``plant.kind``), the manipulator of
+docs/model.md §1, M(q) q̈ + C(q, q̇) q̇ + G(q) + d = τ:
 
-Observer contract (``family = "observer"``): ``STATE_SIZE`` (per joint), ``pack(observer_config,
-n) -> (n, P)``, and ``@njit(inline="always")`` ``init(p, state, y_i, qdot_i)`` (first sample),
-``estimate(p, state, y_i, qdot_i, h) -> (q_hat, qdot_hat, qddot_hat)`` and ``advance(p, state,
-y_i, h)`` (after the controller, with the same measurement).
+- ``JOINTS``: its number of joints n (an int >= 1; 0: one per link of ``plant.links``, as the
+  built-in ``serial`` arm).
+- ``PARAMS`` (user members): as for controllers, values from ``plant.params`` (a missing name
+  takes its default). The row ``p`` the kernel passes is their (n, P) block (P = :func:`width`)
+  flattened joint by joint: column c of joint i is ``p[i * P + c]``, so a ``per_joint=False``
+  parameter is ``p[c]`` (:func:`indices` gives c). Without ``PARAMS``, ``pack(run_config) ->
+  (P,)`` gives the row from the group's own fields (the built-ins: ``m1`` … for ``two_link``,
+  ``links`` … for ``serial``). A user plant reads none of those fields: they must keep their
+  defaults. ``plant.q0``, ``plant.qdot0`` and the non-idealities (friction, a pulse; a payload
+  when the member has ``with_payload``, docs/model.md §14) apply to every plant.
+- ``terms(p, q, qdot, M, bias, work)``: ``@njit(inline="always")``; writes M(q) (n, n),
+  symmetric positive definite, and ``bias`` = C q̇ + G + d (n,); the loop solves
+  M q̈ = τ − bias and integrates by RK4 (docs/model.md §2). A ``MODEL`` controller calls it at
+  the estimate (q̂, q̂̇) too.
+- ``work_length(n)``: ``@njit``; the length of ``terms``' float scratch ``work``, allocated
+  once per run.
+- ``with_payload(row, m_p)`` (optional): the row with a point mass ``m_p`` [kg] at the tip
+  (``plant.payload_mass`` > 0 needs it).
+
+Observer contract (``family = "observer"``, chosen by ``observer.feedback``: ``state``,
+``output``, a registered name or a module path), per joint i, once per control sample:
+
+- ``STATE_SIZE``: floats of per-joint state.
+- ``PARAMS`` (user members): as for controllers, values from ``observer.params``, packed into
+  the joint's row ``p`` (``p[c]``, c from :func:`indices`). Without it, ``pack(observer_config,
+  n) -> (n, P)`` gives the rows from the group's own fields (the built-ins: ``L``, ``lambdas``,
+  ``discretization``); a user observer reads none of those: they must keep their defaults.
+- ``@njit(inline="always")`` ``init(p, state, y_i, qdot_i)`` (before the first estimate),
+  ``estimate(p, state, y_i, qdot_i, h) -> (q_hat, qdot_hat, qddot_hat)`` (from the sample y_i
+  = q_i + noise and the velocity state feedback sees, qdot_i) and ``advance(p, state, y_i, h)``
+  (after the controller, with the same measurement; ``h`` is the control period).
 
 Actuator contract (``family = "actuator"``, docs/model.md §12), per joint, once per control
 sample: ``PARAMS`` (declarations, for the docs), ``STATE`` (names of the per-joint state),
@@ -131,11 +163,14 @@ BUILTIN["observer"] = dict(OBSERVERS)
 REQUIRED = {
     "controller": ("PARAMS", "STATE", "MEMORY", "init", "step"),
     "trajectory": ("JOINTS", "desired"),
-    "plant": ("terms", "work_length"),
-    "observer": ("STATE_SIZE", "pack", "init", "estimate", "advance"),
+    "plant": ("JOINTS", "terms", "work_length"),
+    "observer": ("STATE_SIZE", "init", "estimate", "advance"),
     "actuator": ("PARAMS", "STATE", "pack", "init", "apply"),
     "sensor": ("PARAMS", "pack", "history_length", "measure"),
 }
+
+#: The families whose members give their packed rows by ``PARAMS`` or, without it, ``pack``.
+PACKED = ("trajectory", "plant", "observer")
 
 #: The jitted functions of each family's contract and the arguments each takes, in order (the
 #: loop template calls them positionally, so a missing or extra argument would surface only as a
@@ -385,6 +420,12 @@ def check_contract(family: str, module: types.ModuleType) -> str | None:
     missing = [a for a in REQUIRED[family] if not hasattr(module, a)]
     if missing:
         return f"{where}: its module {module.__name__} lacks {missing} {rule}"
+    if family in PACKED and not (hasattr(module, "PARAMS") or hasattr(module, "pack")):
+        return f"{where}: its module {module.__name__} declares neither PARAMS nor pack {rule}"
+    for fam, decl in (("plant", "JOINTS"), ("observer", "STATE_SIZE")):
+        value = getattr(module, decl, 0)
+        if family == fam and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+            return f"{where}: {decl} must be an int >= 0, not {value!r} {rule}"
     params = getattr(module, "PARAMS", ())
     if not isinstance(params, (tuple, list)) or not all(isinstance(p, Param) for p in params):
         return f"{where}: PARAMS must be a tuple of aofstsm.family.Param {rule}"
@@ -667,6 +708,16 @@ def indices(declared) -> dict[str, int]:
     return out
 
 
+def width(declared) -> int:
+    """Columns of the packed row of ``declared`` (``PARAMS``): P = Σ size."""
+    return sum(p.size for p in declared)
+
+
+def kind_of(family: str, group) -> str:
+    """The member name a config group chooses: ``observer.feedback``, else ``<group>.kind``."""
+    return group.feedback if family == "observer" else group.kind
+
+
 def params_doc(params) -> str:
     """A markdown table of the declared parameters (the docs, generated)."""
     lines = ["| parameter | default | allowed | per joint | meaning |", "|---|---|---|---|---|"]
@@ -701,7 +752,7 @@ def param_cells(config) -> dict[str, float | None]:
         group = getattr(config, fam, None)
         if group is None or not hasattr(group, "params"):  # a group without members' params
             continue
-        kind = group.feedback if fam == "observer" else group.kind
+        kind = kind_of(fam, group)
         member = resolve(fam, kind)
         params = getattr(member, "PARAMS", None)
         if not params:

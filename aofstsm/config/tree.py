@@ -21,8 +21,8 @@ from typing import Any
 
 from aofstsm import family
 from aofstsm.fractional import DEFINITIONS, MEMORY_KINDS
-from aofstsm.observers import DISCRETIZATIONS, FEEDBACK_KINDS
-from aofstsm.plants import PLANT_KINDS, _nonideal
+from aofstsm.observers import DISCRETIZATIONS
+from aofstsm.plants import _nonideal
 from aofstsm.values import (  # noqa: F401 - re-exported: cfg.ConfigError, cfg._per_joint, ...
     MESSAGE_VALUE_CHARS,
     ConfigError,
@@ -83,7 +83,9 @@ class PlantConfig:
 
     ``kind = "two_link"`` uses m1 … disturbance_scale (the closed form); ``kind = "serial"`` uses
     ``convention``, ``links``, ``gravity_vector``, ``coulomb_velocity`` and the per-joint
-    disturbance d_i = disturbance_scale (c_i q̇_i + A_i sin(ω_i q_i)) (zero by default).
+    disturbance d_i = disturbance_scale (c_i q̇_i + A_i sin(ω_i q_i)) (zero by default). A user's
+    plant member (``kind`` its module path or registered name, :mod:`aofstsm.family`) reads its
+    own ``params``; ``q0``, ``qdot0`` and the non-idealities apply to every plant.
     """
 
     kind: str = "two_link"
@@ -129,6 +131,8 @@ class PlantConfig:
     #: ... over [pulse_start, pulse_start + pulse_duration) [s]; pulse_start in [0, T].
     pulse_start: float = 0.0
     pulse_duration: float = 0.0
+    #: A user member's parameters (its PARAMS, :mod:`aofstsm.family`).
+    params: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -216,12 +220,15 @@ class ControllerConfig:
 class ObserverConfig:
     """Feedback mode and the robust exact differentiator (docs/model.md §4)."""
 
-    #: "state" (measured q, true q̇) or "output" (differentiator estimates).
+    #: The observer member: "state" (measured q, true q̇), "output" (differentiator estimates),
+    #: or a user's member by module path or registered name (:mod:`aofstsm.family`).
     feedback: str = "state"
     #: Lipschitz constant L (bound on |q'''|), per joint. Not given by the paper.
     L: PerJoint = 1.0e3
     lambdas: Sequence[float] = (1.1, 1.5, 2.0)
     discretization: str = "taylor"
+    #: A user member's parameters (its PARAMS, :mod:`aofstsm.family`).
+    params: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -526,15 +533,15 @@ def _choice(name, v, options):
 
 
 def n_joints(config: RunConfig) -> int:
-    """Number of joints, from the plant kind (serial arms: one per link)."""
-    if config.plant.kind == "two_link":
-        return 2
-    if config.plant.kind == "serial":
-        links = config.plant.links
-        if not isinstance(links, tuple) or len(links) < 1:
-            raise ConfigError("plant.links", links, "a non-empty list of links (DH rows)")
-        return len(links)
-    raise ConfigError("plant.kind", config.plant.kind, f"one of {sorted(PLANT_KINDS)}")
+    """Number of joints, from the plant member's ``JOINTS`` (0: one per link, serial arms)."""
+    kind = config.plant.kind
+    joints = 2 if kind == "two_link" else _member("plant", kind).JOINTS
+    if joints:
+        return joints
+    links = config.plant.links
+    if not isinstance(links, tuple) or len(links) < 1:
+        raise ConfigError("plant.links", links, "a non-empty list of links (DH rows)")
+    return len(links)
 
 
 def _vector(name, v, size, **rules):
@@ -596,14 +603,16 @@ def sigma_rows(name, v, n):
 
 
 def _member(family_name, kind):
-    """The member module of ``kind`` (:mod:`aofstsm.family`), or a ConfigError naming the key."""
+    """The member module of ``kind`` (:mod:`aofstsm.family`), or a ConfigError naming the key
+    (``observer.feedback`` for an observer, else ``<family>.kind``)."""
+    key = "observer.feedback" if family_name == "observer" else f"{family_name}.kind"
     if not isinstance(kind, str):
-        raise ConfigError(f"{family_name}.kind", kind, f"one of {family.names(family_name)}")
+        raise ConfigError(key, kind, f"one of {family.names(family_name)}")
     try:
         return family.resolve(family_name, kind)
     except family.MemberError as err:
         allowed = str(err).split("is not allowed: ")[-1]
-        raise ConfigError(f"{family_name}.kind", kind, allowed) from None
+        raise ConfigError(key, kind, allowed) from None
 
 
 def _member_params(family_name, member, group, n):
@@ -611,12 +620,13 @@ def _member_params(family_name, member, group, n):
     the group are checked above; what it or a user member reads from ``group.params`` here."""
     if not isinstance(group.params, Mapping):
         raise ConfigError(f"{family_name}.params", group.params, "a mapping of parameters")
-    builtin = family.is_builtin(family_name, group.kind)
+    kind = family.kind_of(family_name, group)
+    builtin = family.is_builtin(family_name, kind)
     params = getattr(member, "PARAMS", None)
     if params is None:
         if group.params:
             raise ConfigError(
-                f"{family_name}.params", group.params, f"empty: {group.kind!r} declares none"
+                f"{family_name}.params", group.params, f"empty: {kind!r} declares none"
             )
         return
     source = family.member_source(member, group, builtin)
@@ -646,8 +656,10 @@ def validate(config: RunConfig) -> RunConfig:
         if default is not None and not isinstance(sub, type(default)):
             raise ConfigError(f.name, sub, f"a {type(default).__name__}")
     p = config.plant
-    _choice("plant.kind", p.kind, PLANT_KINDS)
+    plant = _member("plant", p.kind)
     n = n_joints(config)
+    if not family.is_builtin("plant", p.kind):
+        _keep_defaults("plant", p, _BUILTIN_PLANT_FIELDS)
     for name in ("m1", "m2", "l1", "l2"):
         _number(f"plant.{name}", getattr(p, name), low=0.0)
     for name in ("I1", "I2", "g"):
@@ -664,6 +676,7 @@ def validate(config: RunConfig) -> RunConfig:
         _number("plant.coulomb_velocity", p.coulomb_velocity, low=0.0, low_open=False)
         for name in ("disturbance_viscous", "disturbance_amplitude", "disturbance_frequency"):
             _per_joint(f"plant.{name}", getattr(p, name), n)
+    _member_params("plant", plant, p, n)
 
     tr = config.trajectory
     trajectory = _member("trajectory", tr.kind)
@@ -699,13 +712,16 @@ def validate(config: RunConfig) -> RunConfig:
     _member_params("controller", controller, c, n)
 
     o = config.observer
-    _choice("observer.feedback", o.feedback, FEEDBACK_KINDS)
+    observer = _member("observer", o.feedback)
+    if not family.is_builtin("observer", o.feedback):
+        _keep_defaults("observer", o, ("L", "lambdas", "discretization"))
     _per_joint("observer.L", o.L, n, low=0.0)
     if not (isinstance(o.lambdas, (list, tuple)) and len(o.lambdas) == 3):
         raise ConfigError("observer.lambdas", o.lambdas, "3 numbers (λ0, λ1, λ2), each > 0")
     for i, lam in enumerate(o.lambdas):
         _number(f"observer.lambdas[{i}]", lam, low=0.0)
     _choice("observer.discretization", o.discretization, DISCRETIZATIONS)
+    _member_params("observer", observer, o, n)
 
     m = config.memory
     _choice("memory.kind", m.kind, MEMORY_KINDS)
@@ -841,24 +857,37 @@ def _check_transient(transient: float, T: float) -> None:
         )
 
 
+#: The plant fields only the built-in plants read (a user plant member reads its ``params``).
+_BUILTIN_PLANT_FIELDS = (
+    *("m1", "m2", "I1", "I2", "l1", "l2", "g", "gravity", "disturbance_scale", "convention"),
+    *("links", "gravity_vector", "coulomb_velocity", "disturbance_viscous"),
+    *("disturbance_amplitude", "disturbance_frequency"),
+)
+
+
+def _keep_defaults(name: str, group, unread) -> None:
+    """Each field of ``group`` in ``unread`` keeps its default: the chosen member does not read
+    it, so that a typo or a setting meant for another member is not silently ignored."""
+    default = type(group)()
+    kind = family.kind_of(name, group)
+    for key in unread:
+        value = getattr(group, key)
+        if value != getattr(default, key):
+            raise ConfigError(
+                f"{name}.{key}",
+                value,
+                f"its default {getattr(default, key)!r}: {name}={kind} does not read it",
+            )
+
+
 def _check_actuator_sensor(config: RunConfig, n: int) -> None:
     """The actuator and sensor members and their parameters (docs/model.md §12); a parameter a
     member does not read must keep its default, so that a typo is not silently ignored."""
     for name, group in (("actuator", config.actuator), ("sensor", config.sensor)):
         member = _member(name, group.kind)
         member.pack(group, n)
-        default = type(group)()
-        read = {p.name for p in getattr(member, "PARAMS", ())}
-        for f in fields(group):
-            if f.name != "kind" and f.name not in read:
-                value = getattr(group, f.name)
-                if value != getattr(default, f.name):
-                    raise ConfigError(
-                        f"{name}.{f.name}",
-                        value,
-                        f"its default {getattr(default, f.name)!r}: {name}={group.kind} does not "
-                        f"read it",
-                    )
+        read = {p.name for p in getattr(member, "PARAMS", ())} | {"kind"}
+        _keep_defaults(name, group, [f.name for f in fields(group) if f.name not in read])
     s = config.sensor
     samples = n_control(config)
     if s.kind != "ideal" and isinstance(s.delay, int) and s.delay >= samples:

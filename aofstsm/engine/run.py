@@ -49,9 +49,29 @@ _compile_info: dict = {}
 
 
 def plant_row(plant: cfg.PlantConfig) -> np.ndarray:
-    """The plant's parameter row (its member's ``pack``: layouts in
+    """The plant's parameter row: its member's declared PARAMS, their (n, P) block flattened
+    joint by joint (:mod:`aofstsm.family`'s plant contract), else its ``pack`` (layouts in
     :mod:`aofstsm.plants.two_link` and :mod:`aofstsm.plants.serial`)."""
-    return family.resolve("plant", plant.kind).pack(cfg.RunConfig(plant=plant))
+    member = family.resolve("plant", plant.kind)
+    config = cfg.RunConfig(plant=plant)
+    if hasattr(member, "PARAMS"):
+        return _declared_rows("plant", member, plant, config.n_joints).ravel()
+    return member.pack(config)
+
+
+def _declared_rows(name: str, member, group, n: int) -> np.ndarray:
+    """The (n, P) block of a member's declared PARAMS, from its config group ``name``."""
+    builtin = family.is_builtin(name, family.kind_of(name, group))
+    source = family.member_source(member, group, builtin)
+    return family.pack_params(member.PARAMS, source, f"{name}.params.", n)
+
+
+def observer_rows(c: cfg.RunConfig) -> np.ndarray:
+    """The run's (n, P) observer block: its member's declared PARAMS, else its ``pack``."""
+    member = family.resolve("observer", c.observer.feedback)
+    if hasattr(member, "PARAMS"):
+        return _declared_rows("observer", member, c.observer, c.n_joints)
+    return member.pack(c.observer, c.n_joints)
 
 
 def _kernel_plant_row(c: cfg.RunConfig, extended: bool) -> np.ndarray:
@@ -71,8 +91,7 @@ def trajectory_rows(c: cfg.RunConfig) -> np.ndarray:
     tr = c.trajectory
     member = family.resolve("trajectory", tr.kind)
     if hasattr(member, "PARAMS"):
-        source = family.member_source(member, tr, family.is_builtin("trajectory", tr.kind))
-        return family.pack_params(member.PARAMS, source, "trajectory.params.", c.n_joints)
+        return _declared_rows("trajectory", member, tr, c.n_joints)
     return member.pack(tr, c.n_joints)
 
 
@@ -235,8 +254,7 @@ def kernel_args(
     run_ints = np.empty((B, len(L.RUN_INT_NAMES)), dtype=np.int64)
     cblocks = [controller_rows(c) for c in configs]
     controller_params = np.zeros((B, n, max(b.shape[1] for b in cblocks)))
-    observer = family.resolve("observer", first.observer.feedback)
-    oblocks = [observer.pack(c.observer, n) for c in configs]
+    oblocks = [observer_rows(c) for c in configs]
     observer_params = np.zeros((B, n, max(b.shape[1] for b in oblocks)))
     actuator = family.resolve("actuator", first.actuator.kind)
     actuator_params = np.stack([actuator.pack(c.actuator, n) for c in configs])

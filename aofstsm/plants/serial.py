@@ -95,6 +95,8 @@ JOINT_BLOCK = 23
     J_DIST_FREQUENCY,
 ) = range(JOINT_BLOCK)
 REVOLUTE, PRISMATIC = 0, 1
+#: The plant contract's number of joints (:mod:`aofstsm.family`): one per link of ``plant.links``.
+JOINTS = 0
 STANDARD, MODIFIED = 0, 1
 
 # work layout: S (6 n), link inertias (10 n), link forces (6 n), COMs (3 n), scratch (48), a

@@ -28,6 +28,8 @@ import math
 from aofstsm._jit import njit
 
 N_JOINTS = 2
+#: The plant contract's number of joints (:mod:`aofstsm.family`).
+JOINTS = N_JOINTS
 PARAM_NAMES = ("m1", "m2", "I1", "I2", "l1", "l2", "g", "gravity_as_printed", "disturbance_scale")
 N_PARAMS = len(PARAM_NAMES)
 M1, M2, I1, I2, L1, L2, G, GRAVITY_AS_PRINTED, DISTURBANCE_SCALE = range(N_PARAMS)
