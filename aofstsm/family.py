@@ -480,6 +480,19 @@ def _summary_line(text: str) -> str:
     return text.strip().splitlines()[0] if text.strip() else "no message"
 
 
+def _contract_function(family: str, module: types.ModuleType, line: int) -> str | None:
+    """The contract function of ``module`` whose source holds ``line``, if any."""
+    for name in SIGNATURES[family]:
+        func = getattr(getattr(module, name, None), "py_func", None)
+        try:
+            lines, start = inspect.getsourcelines(func)
+        except (OSError, TypeError):
+            continue
+        if start <= line < start + len(lines):
+            return name
+    return None
+
+
 def explain_compile_error(err: BaseException, chosen) -> tuple[str, str, str]:
     """``(family, kind, one line)`` for a Numba error while compiling a kernel of the members
     ``chosen`` (``[(family, kind), ...]``): the member file and line the error is in, and the
@@ -498,7 +511,8 @@ def explain_compile_error(err: BaseException, chosen) -> tuple[str, str, str]:
     for path, line in re.findall(r'File "([^"]+)", line (\d+)', text):
         full = str(pathlib.Path(path).resolve())
         if full in files:
-            culprit = (*files[full], f"{full}:{line}", None)
+            fam, _, module = files[full]
+            culprit = (*files[full], f"{full}:{line}", _contract_function(fam, module, int(line)))
     if culprit is None:  # a call site in the generated kernel: whose function it calls
         for name in re.findall(r"\b([a-z_]+)\(", text):
             key = KERNEL_NAMES.get(name)
@@ -517,7 +531,8 @@ def explain_compile_error(err: BaseException, chosen) -> tuple[str, str, str]:
         culprit = (fam, kind, module, str(source_file(module)), None)
     fam, kind, module, where, func = culprit
     summary = _summary_line(text)
-    if func is not None and (fam, func) in RETURNS and "unpack" in text:
+    unpacks = "unpack" in text or "wrong tuple length" in text
+    if func is not None and (fam, func) in RETURNS and unpacks:
         names_ = RETURNS[(fam, func)]
         summary = f"{func} must return {len(names_)} values ({', '.join(names_)}); Numba: {summary}"
     elif (m := re.search(r"NameError: name '(\w+)' is not defined", text)) is not None:

@@ -1,6 +1,7 @@
-"""A controller and a trajectory written outside the package (``tests/user_members/``) run
-through the Python API, the CLI, a ``--multirun`` (the batch launcher), load from Numba's cache in
-a second process, and recompile when their file changes."""
+"""Members written outside the package (``tests/user_members/``): a controller, a trajectory, a
+plant and an observer run through the Python API, the CLI, a ``--multirun`` (the batch
+launcher), load from Numba's cache in a second process, and recompile when their file changes;
+the plant and the observer match a NumPy reference of the same closed loop."""
 
 import math
 import os
@@ -140,3 +141,195 @@ def test_readme_example_is_the_tested_member():
     readme = (TESTS.parent / "README.md").read_text()
     assert (MEMBERS / "pd_joint.py").read_text() in readme
     assert (MEMBERS / "conf" / "controller" / "pd_joint.yaml").read_text() in readme
+
+
+# --------------------------------------------------------------------------------------------
+# A user plant (the 2-link arm with friction) and a user observer (a high-gain observer)
+# --------------------------------------------------------------------------------------------
+
+FV, FC, VC = (0.8, 0.3), 0.4, 0.05
+EPS = 0.02
+ARM = (0.1, 0.1, 0.1, 5.0, 1.0, 0.85, 9.81)  # m1, m2, I1, I2, l1, l2, g: the paper's Table 1
+
+
+def friction_config(**changes):
+    return user_config(
+        **{
+            "plant.kind": "user_members.friction_arm",
+            "plant.params": {"fv": list(FV), "fc": FC, "vc": VC},
+            **changes,
+        }
+    )
+
+
+def hgo_config(**changes):
+    return user_config(
+        **{"observer.feedback": "user_members.hgo", "observer.params": {"eps": EPS}, **changes}
+    )
+
+
+def _qddot(q, qdot, tau, friction):
+    """The 2-link arm of docs/model.md §1 (textbook gravity, the paper's d), plus friction
+    (fv_i q̇_i + fc tanh(q̇_i / vc)) when given: q̈ = M⁻¹ (τ − C q̇ − G − d − F)."""
+    m1, m2, I1, I2, l1, l2, g = ARM
+    c2, s2 = np.cos(q[1]), np.sin(q[1])
+    c12 = np.cos(q[0] + q[1])
+    M = np.array(
+        [
+            [
+                (m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2 + I1,
+                m2 * l2**2 + m2 * l1 * l2 * c2,
+            ],
+            [m2 * l2**2 + m2 * l1 * l2 * c2, m2 * l2**2 + I2],
+        ]
+    )
+    h = m2 * l1 * l2 * s2
+    bias = np.array(
+        [
+            -h * (2 * qdot[0] * qdot[1] + qdot[1] ** 2)
+            + (m1 + m2) * g * l1 * np.cos(q[0])
+            + m2 * g * l2 * c12
+            + 0.5 * qdot[0]
+            + np.sin(3 * q[0]),
+            h * qdot[0] ** 2 + m2 * g * l2 * c12 + 1.3 * qdot[1] - np.sin(2 * q[1]),
+        ]
+    )
+    if friction:
+        bias += np.array(FV) * qdot + FC * np.tanh(qdot / VC)
+    return np.linalg.solve(M, tau - bias)
+
+
+def reference_loop(config, friction=False, hgo=False):
+    """The closed loop of ``config`` in plain NumPy: the wave trajectory, the PD law, state
+    feedback or the high-gain observer (Euler, a1, a2, a3 = 3, 3, 1) and the plant by RK4 with
+    τ held, in the kernel's step order (measure, estimate, control, advance the observer, record,
+    advance the plant). Returns q and τ per step."""
+    h, steps = config.dt, config.n_steps
+    q = np.array(config.plant.q0, dtype=float)
+    qdot = np.zeros(2)
+    z = np.array([q, np.zeros(2), np.zeros(2)])  # the observer's (q̂, q̂̇, q̂̈) per joint
+    offset = np.array(OFFSET)
+    qs, taus = np.empty((steps, 2)), np.empty((steps, 2))
+    for k in range(steps):
+        t = k * h
+        y = q.copy()
+        q_hat, qdot_hat = (z[0].copy(), z[1].copy()) if hgo else (y, qdot.copy())
+        qd = offset + AMP * np.sin(OMEGA * t)
+        qd_dot = AMP * OMEGA * np.cos(OMEGA * t)
+        qd_ddot = -AMP * OMEGA**2 * np.sin(OMEGA * t)
+        tau = np.array(N) * (qd_ddot - KP * (q_hat - qd) - KD * (qdot_hat - qd_dot))
+        if hgo:
+            e = y - z[0]
+            z = z + h * np.array([z[1] + 3.0 / EPS * e, z[2] + 3.0 / EPS**2 * e, 1.0 / EPS**3 * e])
+        qs[k], taus[k] = q, tau
+        k1q, k1v = qdot, _qddot(q, qdot, tau, friction)
+        k2q, k2v = qdot + h / 2 * k1v, _qddot(q + h / 2 * k1q, qdot + h / 2 * k1v, tau, friction)
+        k3q, k3v = qdot + h / 2 * k2v, _qddot(q + h / 2 * k2q, qdot + h / 2 * k2v, tau, friction)
+        k4q, k4v = qdot + h * k3v, _qddot(q + h * k3q, qdot + h * k3v, tau, friction)
+        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        qdot = qdot + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return qs, taus
+
+
+def test_a_user_plant_matches_a_numpy_reference_of_its_closed_loop(on_path):
+    config = friction_config(T=1.0)
+    r = aofstsm.simulate(config)
+    assert r.status == "ok"
+    q, tau = reference_loop(config, friction=True)
+    np.testing.assert_allclose(r.signal("q"), q, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(r.signal("tau"), tau, rtol=1e-9, atol=1e-9)
+    # the friction is in the loop: the same run on the built-in arm differs
+    plain = aofstsm.simulate(user_config(T=1.0))
+    assert np.abs(plain.signal("q") - r.signal("q")).max() > 1e-4
+
+
+def test_a_user_observer_matches_a_numpy_reference_of_its_closed_loop(on_path):
+    config = hgo_config(T=1.0)
+    r = aofstsm.simulate(config)
+    assert r.status == "ok"
+    q, tau = reference_loop(config, hgo=True)
+    np.testing.assert_allclose(r.signal("q"), q, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(r.signal("tau"), tau, rtol=1e-8, atol=1e-8)
+    # the observer's estimates are recorded: q̂ closes on q, and it is not state feedback
+    late = r.t > 0.8
+    assert np.abs(r.signal("q_hat")[late] - r.signal("q")[late]).max() < 1e-3
+    assert np.abs(r.signal("qdot_hat")[:5] - r.signal("qdot")[:5]).max() > 1e-3
+
+
+def test_user_plant_and_observer_in_a_batch_with_registered_names_and_typed_columns(on_path):
+    family.register("plant", "friction_arm", "user_members.friction_arm")
+    family.register("observer", "hgo", "user_members.hgo")
+    configs = [
+        friction_config(**{"plant.kind": "friction_arm", "plant.params": {"fc": fc}})
+        for fc in (0.1, 0.5)
+    ] + [hgo_config(**{"observer.feedback": "hgo"}), user_config()]
+    batch = aofstsm.simulate_batch(configs)
+    assert [r.status for r in batch] == ["ok"] * 4
+    one = aofstsm.simulate(configs[1])
+    np.testing.assert_array_equal(batch[1].signal("q"), one.signal("q"))
+    frame = batch.to_pandas()
+    assert list(frame["plant.params.fc"][:2]) == [0.1, 0.5]
+    # defaults included, per joint where the parameter is per joint
+    assert list(frame["plant.params.fv[1]"][:2]) == [0.5, 0.5]
+    assert list(frame["plant.params.m2"][:2]) == [0.1, 0.1]
+    assert frame["plant.params.vc"][0] == 0.05
+    assert frame["observer.params.eps"][2] == 0.02 and frame["observer.params.a3"][2] == 1.0
+    assert np.isnan(frame["plant.params.fc"][2]) and np.isnan(frame["observer.params.eps"][0])
+    for column in [c for c in frame.columns if c.startswith(("plant.params.", "observer.params."))]:
+        assert frame[column].dtype == np.float64, column
+
+
+def test_user_plant_and_observer_parameters_and_fields_are_validated(on_path):
+    with pytest.raises(ConfigError, match=r"plant.params.fc = -1.0 is not allowed"):
+        aofstsm.validate(friction_config(**{"plant.params": {"fc": -1.0}}))
+    with pytest.raises(ConfigError, match=r"plant.params.fw .*unknown parameter"):
+        aofstsm.validate(friction_config(**{"plant.params": {"fw": 1.0}}))
+    with pytest.raises(ConfigError, match=r"plant.params.fv = \[1.0, 2.0, 3.0\]"):
+        aofstsm.validate(friction_config(**{"plant.params": {"fv": [1.0, 2.0, 3.0]}}))
+    with pytest.raises(ConfigError, match=r"plant.m1 = 0.5 is not allowed: its default 0.1: "):
+        aofstsm.validate(friction_config(**{"plant.m1": 0.5}))
+    with pytest.raises(ConfigError, match=r"observer.params.eps = 0.0 is not allowed"):
+        aofstsm.validate(hgo_config(**{"observer.params": {"eps": 0.0}}))
+    with pytest.raises(ConfigError, match=r"observer.L = 5.0 is not allowed: its default"):
+        aofstsm.validate(hgo_config(**{"observer.L": 5.0}))
+    with pytest.raises(ConfigError, match=r"observer.params .*empty: 'state' declares none"):
+        aofstsm.validate(RunConfig().replace(**{"observer.params": {"eps": 0.1}}))
+    with pytest.raises(ConfigError, match=r"plant.kind = 'user_members.nope' is not allowed"):
+        aofstsm.validate(RunConfig().replace(**{"plant.kind": "user_members.nope"}))
+    with pytest.raises(ConfigError, match=r"observer.feedback = 'nope' is not allowed: one of"):
+        aofstsm.validate(RunConfig().replace(**{"observer.feedback": "nope"}))
+
+
+def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
+    src = tmp_path / "src"
+    shutil.copytree(MEMBERS, src / "user_members", ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    run = [
+        "plant.kind=user_members.friction_arm",
+        "observer.feedback=user_members.hgo",
+        "plant.params.fv=0.6",
+        "T=0.3",
+    ]
+    single = _cli([*run, f"hydra.run.dir={tmp_path / 'r1'}"], src, cache, tmp_path)
+    assert "(compiled)" in single and "user_members.friction_arm" in single
+    sweep = tmp_path / "sweep"
+    _cli(
+        [
+            "-m",
+            *run,
+            "observer.params.eps=0.03",
+            "plant.params.fc=0.1,0.5",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        src,
+        cache,
+        tmp_path,
+    )
+    df = load(sweep).sort_values("plant.params.fc")
+    assert list(df["status"]) == ["ok", "ok"]
+    assert list(df["plant.params.fc"]) == [0.1, 0.5]
+    assert list(df["plant.params.fv[0]"]) == [0.6, 0.6]
+    assert list(df["plant.params.vc"]) == [0.05, 0.05]  # its default
+    assert list(df["observer.params.eps"]) == [0.03, 0.03]
+    assert list(df["observer.params.a1"]) == [3.0, 3.0]  # its default
+    assert df["rmse"].iloc[0] != df["rmse"].iloc[1]

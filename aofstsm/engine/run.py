@@ -511,9 +511,8 @@ def _compile_error(err: Exception, kernel: codegen.Members) -> cfg.ConfigError:
     chosen += [("trajectory", kernel.trajectory), ("plant", kernel.plant)]
     chosen += [("actuator", kernel.actuator), ("sensor", kernel.sensor)]
     fam, kind, line = family.explain_compile_error(err, chosen)
-    return cfg.ConfigError(
-        f"{fam}.kind", kind, f"its kernel does not compile: {line} ({family.DEBUG_HINT})"
-    )
+    key = "observer.feedback" if fam == "observer" else f"{fam}.kind"
+    return cfg.ConfigError(key, kind, f"its kernel does not compile: {line} ({family.DEBUG_HINT})")
 
 
 #: Union kernels that did not compile in this process (one of their members breaks its
