@@ -304,14 +304,21 @@ def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
     src = tmp_path / "src"
     shutil.copytree(MEMBERS, src / "user_members", ignore=shutil.ignore_patterns("__pycache__"))
     cache = tmp_path / "cache"
-    run = [
+    # by module path, parameters appended (Hydra's "+": the schema does not know their names)
+    single = [
         "plant.kind=user_members.friction_arm",
         "observer.feedback=user_members.hgo",
-        "plant.params.fv=0.6",
+        "+plant.params.fv=0.6",
+        "+observer.params.eps=0.03",
         "T=0.3",
     ]
-    single = _cli([*run, f"hydra.run.dir={tmp_path / 'r1'}"], src, cache, tmp_path)
-    assert "(compiled)" in single and "user_members.friction_arm" in single
+    first = _cli([*single, f"hydra.run.dir={tmp_path / 'r1'}"], src, cache, tmp_path)
+    assert "(compiled)" in first and "user_members.hgo-feedback" in first
+    row = load(tmp_path / "r1")
+    assert list(row["plant.kind"]) == ["user_members.friction_arm"]
+    assert list(row["plant.params.fv[1]"]) == [0.6] and list(row["plant.params.fc"]) == [0.2]
+    # by conf files (tests/user_members/conf/plant/, observer/), which name the parameters
+    run = ["plant=friction_arm", "observer=hgo", "plant.params.fv=0.6", "T=0.3"]
     sweep = tmp_path / "sweep"
     _cli(
         [
@@ -333,3 +340,6 @@ def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
     assert list(df["observer.params.eps"]) == [0.03, 0.03]
     assert list(df["observer.params.a1"]) == [3.0, 3.0]  # its default
     assert df["rmse"].iloc[0] != df["rmse"].iloc[1]
+    # the single run has fc = 0.2, the member's default: more friction, a different rmse
+    rmse = float(next(x.split()[-1] for x in first.splitlines() if x.startswith("rmse ")))
+    assert rmse not in set(df["rmse"])
