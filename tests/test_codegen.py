@@ -129,6 +129,26 @@ def test_editing_a_user_members_helper_module_gives_the_fresh_cache_result(tmp_p
     assert third["from_cache"] is True and third["metrics"] == again["metrics"]
 
 
+def test_editing_a_user_plants_helper_module_gives_the_fresh_cache_result(tmp_path):
+    # The user plant of tests/user_members: its friction law lives in friction_law.py.
+    import shutil
+
+    src = tmp_path / "src"
+    members = pathlib.Path(__file__).parent / "user_members"
+    shutil.copytree(members, src / "user_members", ignore=shutil.ignore_patterns("__pycache__"))
+    plant = {"plant.kind": "user_members.friction_arm", "plant.params": {"fc": 0.5}}
+    first, _ = _run(tmp_path / "shared", src, plant)
+    helper = src / "user_members" / "friction_law.py"
+    helper.write_text(helper.read_text().replace("fc * math.tanh", "2.0 * fc * math.tanh"))
+    again, _ = _run(tmp_path / "shared", src, plant)  # same caches, a new process
+    fresh, _ = _run(tmp_path / "fresh", src, plant)  # empty caches
+    assert first["status"] == again["status"] == fresh["status"] == "ok"
+    assert again["from_cache"] is False
+    assert again["metrics"] == fresh["metrics"]
+    assert not np.allclose(again["metrics"], first["metrics"])
+    assert again["code"] == fresh["code"] != first["code"]
+
+
 OFSTSM = codegen.Members(("ofstsm",), ("state",), "paper", "two_link", 0)
 
 

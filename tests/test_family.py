@@ -125,6 +125,74 @@ def test_declarations_of_the_wrong_shape_are_named(tmp_path, monkeypatch):
             aofstsm.validate(RunConfig().replace(**{"controller.kind": f"shapes.{name}"}))
 
 
+#: Plant and observer members that break their contracts: (the key choosing them, member, the
+#: line of its file the message must name, what it must say).
+OTHER_BREAKS = [
+    (
+        "plant.kind",
+        "plant_arity",
+        "def terms(",
+        r"terms must take 6 arguments \(p, q, qdot, M, bias, work\), yours takes 5 "
+        r"\(the plant contract, aofstsm/family.py\)",
+    ),
+    (
+        "observer.feedback",
+        "observer_returns",
+        "def estimate(",
+        r"estimate must return 3 values \(q_hat, qdot_hat, qddot_hat\).*"
+        r"\(the observer contract, aofstsm/family.py\)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("key", "name", "where", "says"), OTHER_BREAKS)
+def test_a_broken_plant_or_observer_is_refused_naming_its_file_line_and_rule(
+    on_path, key, name, where, says
+):
+    path = on_path / f"{name}.py"
+    with pytest.raises(ConfigError) as info:
+        aofstsm.simulate(RunConfig(T=0.05).replace(**{key: f"broken.{name}"}))
+    message = str(info.value)
+    assert message.startswith(f"{key} = 'broken.{name}' is not allowed: ")
+    assert f"{path}:{_line_of(path, where)}" in message
+    assert re.search(says, message), message
+    assert "\n" not in message
+
+
+def test_plant_and_observer_declarations_of_the_wrong_shape_are_named(tmp_path, monkeypatch):
+    plant = (MEMBERS / "friction_arm.py").read_text()
+    observer = (MEMBERS / "hgo.py").read_text()
+    cases = {
+        "joints_text": (
+            "plant",
+            plant.replace("JOINTS = 2", 'JOINTS = "2"'),
+            "JOINTS must be an int",
+        ),
+        "no_joints": ("plant", plant.replace("JOINTS = 2", ""), r"lacks \['JOINTS'\]"),
+        "no_params": (
+            "observer",
+            observer.replace("PARAMS = (", "_PARAMS = (").replace(
+                "indices(PARAMS)", "indices(_PARAMS)"
+            ),
+            "declares neither PARAMS nor pack",
+        ),
+        "size_negative": (
+            "observer",
+            observer.replace("STATE_SIZE = 3", "STATE_SIZE = -1"),
+            "STATE_SIZE must be an int >= 0",
+        ),
+    }
+    (tmp_path / "shapes").mkdir()
+    for name, (_, text, _) in cases.items():
+        (tmp_path / "shapes" / f"{name}.py").write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.syspath_prepend(str(TESTS))
+    for name, (fam, _, says) in cases.items():
+        key = "observer.feedback" if fam == "observer" else "plant.kind"
+        with pytest.raises(ConfigError, match=f"{key} = 'shapes.{name}' is not allowed: .*{says}"):
+            aofstsm.validate(RunConfig().replace(**{key: f"shapes.{name}"}))
+
+
 # --------------------------------------------------------------------------------------------
 # What only Numba can tell: a typing error, rephrased
 # --------------------------------------------------------------------------------------------
@@ -198,6 +266,22 @@ def test_cli_bad_member_exits_2_in_a_line_naming_file_and_rule(tmp_path, name, w
     path = broken / f"{name}.py"
     assert f"{path}:{_line_of(path, where)}" in errors[0]
     assert re.search(says, errors[0]) or says in errors[0], errors[0]
+
+
+@pytest.mark.parametrize(("key", "name", "where", "says"), OTHER_BREAKS)
+def test_cli_bad_plant_or_observer_exits_2_in_a_line_naming_file_and_rule(
+    tmp_path, key, name, where, says
+):
+    out, broken = _cli(
+        [f"{key}=broken.{name}", "T=0.05", f"hydra.run.dir={tmp_path / 'run'}"], tmp_path
+    )
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert "Traceback" not in out.stderr
+    errors = [line for line in out.stderr.splitlines() if line.startswith("aofstsm:")]
+    assert len(errors) == 1 and len(out.stderr.splitlines()) <= 3, out.stderr
+    path = broken / f"{name}.py"
+    assert f"{path}:{_line_of(path, where)}" in errors[0]
+    assert re.search(says, errors[0]), errors[0]
 
 
 def test_cli_multirun_gives_every_job_a_row_naming_the_cause(tmp_path):
