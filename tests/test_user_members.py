@@ -141,6 +141,7 @@ def test_readme_example_is_the_tested_member():
     readme = (TESTS.parent / "README.md").read_text()
     assert (MEMBERS / "pd_joint.py").read_text() in readme
     assert (MEMBERS / "conf" / "controller" / "pd_joint.yaml").read_text() in readme
+    assert (MEMBERS / "hgo.py").read_text() in readme
 
 
 # --------------------------------------------------------------------------------------------
