@@ -1,16 +1,11 @@
 """Plants: the manipulator being controlled (docs/model.md §1).
 
-The family's contract, written once. Every plant kind provides, for a float64 parameter row ``p``
-and joint vectors of length n:
-
-- ``mass_matrix(p, q, M)`` (``two_link``) or ``mass_matrix(p, q, M, work)`` (``serial``):
-  writes M(q), shape (n, n), symmetric positive definite;
-- ``bias_forces(p, q, qdot, out, work)``: writes C(q, q̇) q̇ + G(q) + d (+ friction), shape (n,);
-- ``work`` is float scratch of length ``kernels.dynamics.plant_work_length(kind, n)``, allocated
-  once per run;
-
-and the step loop turns them into q̈ = M⁻¹ (τ − bias) with :func:`aofstsm.kernels.dynamics`.
-Kinds are selected with an integer (``PLANT_KINDS``) so that Numba's cache stays valid.
+Each module here is a member of the plant family, following its contract as
+:mod:`aofstsm.family` writes it down (``JOINTS``, ``pack`` or ``PARAMS``, ``terms(p, q, qdot,
+M, bias, work)``, ``work_length(n)``): ``two_link``, the paper's arm in closed form, and
+``serial``, fixed-base DH arms. The step loop turns ``terms`` into q̈ = M⁻¹ (τ − bias)
+(:mod:`aofstsm.kernels.dynamics`'s Cholesky solve) and integrates it by RK4; a user's plant is
+a module of its own, named by its path (``plant.kind: my_lab.friction_arm``).
 """
 
 from aofstsm.plants import serial, two_link
