@@ -280,6 +280,20 @@ def test_user_plant_and_observer_in_a_batch_with_registered_names_and_typed_colu
         assert frame[column].dtype == np.float64, column
 
 
+def test_the_plant_non_idealities_apply_to_a_user_plant(on_path):
+    # Joint friction on top of the member's own (docs/model.md §14) is the member's with fc
+    # raised by the same Coulomb level at the same smoothing: tanh terms of one velocity add.
+    extra = {"plant.friction_coulomb": 0.3, "plant.friction_smoothing": VC}
+    on_top = aofstsm.simulate(friction_config(T=0.5, **extra))
+    raised = aofstsm.simulate(
+        friction_config(T=0.5, **{"plant.params": {"fv": list(FV), "fc": FC + 0.3, "vc": VC}})
+    )
+    assert on_top.status == raised.status == "ok"
+    np.testing.assert_allclose(on_top.signal("q"), raised.signal("q"), rtol=1e-10, atol=1e-12)
+    with pytest.raises(ConfigError, match=r"plant.payload_mass = 0.5 .*has no with_payload"):
+        aofstsm.validate(friction_config(**{"plant.payload_mass": 0.5}))
+
+
 def test_user_plant_and_observer_parameters_and_fields_are_validated(on_path):
     with pytest.raises(ConfigError, match=r"plant.params.fc = -1.0 is not allowed"):
         aofstsm.validate(friction_config(**{"plant.params": {"fc": -1.0}}))

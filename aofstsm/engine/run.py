@@ -82,7 +82,9 @@ def _kernel_plant_row(c: cfg.RunConfig, extended: bool) -> np.ndarray:
     if not extended:
         return row
     member = family.resolve("plant", c.plant.kind)
-    loaded = member.with_payload(row, float(c.plant.payload_mass))
+    # A plant without with_payload has payload_mass 0 (validated): its loaded row is its own.
+    with_payload = getattr(member, "with_payload", None)
+    loaded = row if with_payload is None else with_payload(row, float(c.plant.payload_mass))
     return _nonideal.extend_row(row, loaded, c.plant, c.n_joints)
 
 
