@@ -280,6 +280,23 @@ def test_user_plant_and_observer_in_a_batch_with_registered_names_and_typed_colu
         assert frame[column].dtype == np.float64, column
 
 
+def test_a_user_plants_row_is_its_params_block_flattened_by_joint(on_path):
+    from aofstsm.engine.run import plant_row
+
+    plant = friction_config().plant
+    row = plant_row(plant)
+    params = family.resolve("plant", plant.kind).PARAMS
+    width, col = family.width(params), family.indices(params)
+    assert row.shape == (2 * width,)
+    # column c of joint i at i * P + c: fv differs per joint, the rest is the same for both
+    assert (row[col["fv"]], row[width + col["fv"]]) == FV
+    assert row[col["fc"]] == row[width + col["fc"]] == FC and row[col["vc"]] == VC
+    shared = [c for c in range(width) if c != col["fv"]]
+    np.testing.assert_array_equal(row[shared], row[[width + c for c in shared]])
+    # its first nine columns are the built-in two_link row of the same arm (its defaults)
+    np.testing.assert_array_equal(row[:9], plant_row(RunConfig().plant))
+
+
 def test_the_plant_non_idealities_apply_to_a_user_plant(on_path):
     # Joint friction on top of the member's own (docs/model.md §14) is the member's with fc
     # raised by the same Coulomb level at the same smoothing: tanh terms of one velocity add.
