@@ -330,6 +330,11 @@ def test_user_plant_and_observer_parameters_and_fields_are_validated(on_path):
         aofstsm.validate(RunConfig().replace(**{"plant.kind": "user_members.nope"}))
     with pytest.raises(ConfigError, match=r"observer.feedback = 'nope' is not allowed: one of"):
         aofstsm.validate(RunConfig().replace(**{"observer.feedback": "nope"}))
+    # the array-level M, C q̇, G helpers are the built-in arms'; a member gives its terms
+    from aofstsm.engine import plant_api
+
+    with pytest.raises(ConfigError, match=r"plant.kind = 'user_members.friction_arm' .*terms"):
+        plant_api.mass_matrix([0.0, 0.0], friction_config().plant)
 
 
 def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aofstsm.config.tree import PlantConfig, RunConfig, TrajectoryConfig, validate
+from aofstsm.config.tree import ConfigError, PlantConfig, RunConfig, TrajectoryConfig, validate
 from aofstsm.plants import serial, two_link
 
 
@@ -16,6 +16,14 @@ def _row(plant):
     from aofstsm.engine.run import plant_row
 
     plant = PlantConfig() if plant is None else plant
+    if plant.kind not in ("two_link", "serial"):
+        # M, C q̇ and G one by one exist for the built-in arms; a plant member gives its terms
+        raise ConfigError(
+            "plant.kind",
+            plant.kind,
+            "'two_link' or 'serial' (a plant member's terms give M(q) "
+            "and C q̇ + G + d together: aofstsm.family.resolve('plant', kind).terms)",
+        )
     trajectory = TrajectoryConfig(kind="paper" if plant.kind == "two_link" else "sines")
     n = validate(RunConfig(plant=plant, trajectory=trajectory)).n_joints
     return plant_row(plant), n, plant.kind == "serial"
