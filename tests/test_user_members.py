@@ -361,7 +361,7 @@ def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
         [
             "-m",
             *run,
-            "observer.params.eps=0.03",
+            "observer.params.eps=0.03,0.04",
             "plant.params.fc=0.1,0.5",
             f"hydra.sweep.dir={sweep}",
         ],
@@ -369,14 +369,15 @@ def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
         cache,
         tmp_path,
     )
-    df = load(sweep).sort_values("plant.params.fc")
-    assert list(df["status"]) == ["ok", "ok"]
-    assert list(df["plant.params.fc"]) == [0.1, 0.5]
-    assert list(df["plant.params.fv[0]"]) == [0.6, 0.6]
-    assert list(df["plant.params.vc"]) == [0.05, 0.05]  # its default
-    assert list(df["observer.params.eps"]) == [0.03, 0.03]
-    assert list(df["observer.params.a1"]) == [3.0, 3.0]  # its default
-    assert df["rmse"].iloc[0] != df["rmse"].iloc[1]
+    # read back from disk: jobs that differ only in an observer parameter keep their own values
+    df = load(sweep).sort_values(["plant.params.fc", "observer.params.eps"])
+    assert list(df["status"]) == ["ok"] * 4
+    assert list(df["plant.params.fc"]) == [0.1, 0.1, 0.5, 0.5]
+    assert list(df["observer.params.eps"]) == [0.03, 0.04, 0.03, 0.04]
+    assert list(df["plant.params.fv[0]"]) == [0.6] * 4
+    assert list(df["plant.params.vc"]) == [0.05] * 4  # its default
+    assert list(df["observer.params.a1"]) == [3.0] * 4  # its default
+    assert df["rmse"].nunique() == 4
     # the single run has fc = 0.2, the member's default: more friction, a different rmse
     rmse = float(next(x.split()[-1] for x in first.splitlines() if x.startswith("rmse ")))
     assert rmse not in set(df["rmse"])
