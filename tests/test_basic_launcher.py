@@ -128,26 +128,37 @@ def test_resume_does_not_trust_a_row_whose_part_is_gone(tmp_path):
 
 
 def test_a_refreshed_index_knows_the_finished_overrides_a_new_one_would(tmp_path):
-    # The resume shortcut finds finished rows by their overrides text (JobIndex.by_overrides):
+    # The resume shortcut finds finished rows by their overrides text (JobIndex.finished_rows):
     # an index brought up to date part by part must know the same texts as one built afresh,
     # and forget the text of a row whose part is gone.
     base = aofstsm.RunConfig(T=0.1).replace(**{"output.timeseries": False})
+    texts = [f"seed={k}" for k in range(3)]
+
+    def known(index):
+        return [
+            None if p < 0 else tuple(index.row([p], c)[0] for c in ("run_id", "code", "part"))
+            for p in index.finished_rows(texts)
+        ]
+
     index = store.JobIndex(tmp_path)
-    assert index.by_overrides == {}
+    assert known(index) == [None] * 3
     for k in range(3):
         config = base.replace(seed=k)
         metrics = np.zeros((config.n_joints, len(aofstsm.METRIC_NAMES)))
         result = Result(config, "ok", 0.1, metrics)
-        store.write_job(tmp_path, k, store.run_id(config), [f"seed={k}"], config, result)
+        store.write_job(tmp_path, k, store.run_id(config), [texts[k]], config, result)
     index.refresh()
-    assert len(index.by_overrides) == 3
-    assert index.by_overrides == store.JobIndex(tmp_path).by_overrides
+    assert None not in known(index) and known(index) == known(store.JobIndex(tmp_path))
+    assert [hit[0] for hit in known(index)] == [
+        store.run_id(base.replace(seed=k)) for k in range(3)
+    ]
     first = store.part_files(tmp_path)[0]
-    (gone,) = [t for t, hit in index.by_overrides.items() if hit[2] == first.name]
+    (gone,) = [t for t, hit in zip(texts, known(index), strict=True) if hit[2] == first.name]
     first.unlink()
     index.refresh()
-    assert gone not in index.by_overrides and len(index.by_overrides) == 2
-    assert index.by_overrides == store.JobIndex(tmp_path).by_overrides
+    after = known(index)
+    assert after[texts.index(gone)] is None and sum(hit is not None for hit in after) == 2
+    assert after == known(store.JobIndex(tmp_path))
 
 
 def test_an_optuna_study_under_the_basic_launcher_keeps_one_grid(tmp_path):

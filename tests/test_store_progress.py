@@ -46,7 +46,7 @@ def test_indexing_shows_a_running_count_of_parts_and_rows(tmp_path, capsys, monk
     assert err.startswith("\r[") and err.endswith("\n")  # one redrawn line, ended
     assert lines[0] == f"indexing the 3 summary parts in {tmp_path} ..."
     assert re.fullmatch(r"indexed 15 rows in \d+\.\d s", lines[1])
-    assert len(state.index.prior) == 15
+    assert state.index.rows == 15
 
 
 def test_a_fresh_directory_says_nothing(tmp_path, capsys):

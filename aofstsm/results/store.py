@@ -539,6 +539,8 @@ def part_files(root, kind: str = SUMMARY) -> list[Path]:
 #: Statuses of a run that ``resume`` does not run again.
 FINISHED = ("ok", "diverged")
 _INDEX_COLUMNS = ["run_id", "job", "status", "finished_at", "overrides"]
+#: Columns :func:`read_index` adds to those asked for, null where a part lacks them.
+_INDEX_EXTRA = [("code", pa.string()), ("launch", pa.int64())]
 
 
 #: Where damaged parts go (``ROOT/_damaged/summary/``, ``ROOT/_damaged/timeseries/``): out of
@@ -634,15 +636,14 @@ def read_index(
         try:
             if path.is_symlink():
                 raise OSError(errno.ELOOP, "a symbolic link, which aofstsm never follows")
-            table = pq.read_table(path, columns=list(columns))
-            if "code" not in table.column_names:
-                # The code each row ran (resume re-runs a row of other code); null for a part
-                # written before the column existed.
-                if "code" in pq.read_schema(path).names:
-                    code = pq.read_table(path, columns=["code"]).column("code")
-                else:
-                    code = pa.nulls(table.num_rows, pa.string())
-                table = table.append_column("code", code)
+            # The code each row ran (resume re-runs a row of other code) and the launch that
+            # wrote it: null in a part written before the column existed.
+            extra = [(n, t) for n, t in _INDEX_EXTRA if n not in columns]
+            names = set(pq.read_schema(path).names)
+            table = pq.read_table(path, columns=[*columns, *(n for n, _ in extra if n in names)])
+            for name, kind in extra:
+                if name not in names:
+                    table = table.append_column(name, pa.nulls(table.num_rows, kind))
             out[path.name] = table
             rows += table.num_rows
         except (OSError, pa.ArrowException) as err:
@@ -979,6 +980,38 @@ def launches(root) -> list[dict]:
     return out
 
 
+#: The columns of a :class:`JobIndex`'s table, in its order, and their types.
+_JOB_INDEX = [
+    ("run_id", pa.string()),
+    ("job", pa.int64()),
+    ("status", pa.string()),
+    ("code", pa.string()),
+    ("overrides", pa.string()),
+    ("launch", pa.int64()),
+    ("part", pa.string()),
+]
+
+
+def _index_table(tables: dict[str, pa.Table]) -> pa.Table:
+    """The rows of ``tables`` (``{part name: read_index table}``) as one table of
+    :data:`_JOB_INDEX`, a column ``part`` naming each row's part."""
+    schema = pa.schema(_JOB_INDEX)
+    pieces = [
+        pa.table(
+            [
+                *(t.column(name).cast(kind) for name, kind in _JOB_INDEX[:-1]),
+                pa.array([part] * t.num_rows, pa.string()),
+            ],
+            schema=schema,
+        )
+        for part, t in sorted(tables.items())
+        if t.num_rows
+    ]
+    if not pieces:
+        return schema.empty_table()
+    return pa.concat_tables(pieces).combine_chunks()
+
+
 class JobIndex:
     """Job numbers that never collide across launches into one directory, even at once.
 
@@ -992,22 +1025,28 @@ class JobIndex:
     ``by_number``: under a tuning sweeper every trial is a job of its own, numbered by the trial
     (Hydra's job number, which continues when a stored study resumes): two trials that draw the
     same gains are two rows, and only a row of the same run id *and* number is replaced.
+
+    The rows are one Arrow table (a resumed directory holds 10^6 of them), never a Python
+    object per row: the answers about a run id (:meth:`number`, :meth:`finished`,
+    :meth:`has_row`) come from entries made for the run ids a launch asks about
+    (:meth:`load`: one vectorised pass for a whole batch), and finished jobs are found by
+    their overrides text for a whole grid at once (:meth:`finished_rows`).
     """
 
     def __init__(self, root, by_number: bool = False, progress=None):
         self.root = Path(root)
         self.by_number = by_number
-        self.prior: dict[str, list[tuple[int, str, str]]] = {}  # run id -> (job, status, part)
+        #: run id -> sorted (job, status, part) of its rows, for the run ids loaded.
+        self.prior: dict[str, list[tuple[int, str, str]]] = {}
         #: run id -> (part, ``code``) of each of its finished rows (code None: written before
-        #: the column existed, so never the current code's).
+        #: the column existed, so never the current code's), for the run ids loaded.
         self._finished: dict[str, list[tuple[str, str | None]]] = {}
+        self._loaded: set[str] = set()
+        self._rows = _index_table({})
         self._parts: set[str] = set()  # the summary parts indexed
+        self._by_text = None  # (rows finished, their texts, texts of several): finished_rows
         self._top = -1
         self._taken: dict[str, int] = {}
-        #: overrides text -> (run id, code, part) of its one finished row (None: several), for
-        #: a resume that recognises finished jobs before composing them
-        #: (:meth:`aofstsm.sweep.runner.SweepState.known_finished`).
-        self.by_overrides: dict[str, tuple | None] = {}
         tables = read_index(self.root, progress=progress)
         self._add(tables)
         self._reserved()
@@ -1015,34 +1054,74 @@ class JobIndex:
         #: rows already superseded on disk (a launch killed before its compaction).
         self.replaced: set[tuple[str, str, int]] = superseded(tables)
 
+    @property
+    def rows(self) -> int:
+        """How many rows the directory holds (its readable parts)."""
+        return self._rows.num_rows
+
     def _add(self, tables: dict[str, pa.Table]) -> None:
+        self._parts |= set(tables)
+        new = _index_table(tables)
+        if not new.num_rows:
+            return
+        self._top = max(self._top, pa.compute.max(new.column("job")).as_py())
+        self._rows = pa.concat_tables([self._rows, new]).combine_chunks()
+        self._by_text = None
+        if self._loaded:  # rows of run ids asked about before: their entries grow
+            self._load_rows(new, self._loaded)
+
+    def _load_rows(self, table: pa.Table, rids) -> None:
+        ids = pa.array(sorted(rids), pa.string())
+        hit = table.filter(pa.compute.is_in(table.column("run_id"), value_set=ids))
         touched = set()
-        prior, finished, by_text = self.prior, self._finished, self.by_overrides
-        # One pass per part over plain lists (a resumed directory holds 10^6 rows).
-        for part, table in tables.items():
-            self._parts.add(part)
-            jobs = table.column("job").cast(pa.int64())
-            if table.num_rows:
-                self._top = max(self._top, pa.compute.max(jobs).as_py())
-            for rid, job, status, code, text in zip(
-                table.column("run_id").to_pylist(),
-                jobs.to_pylist(),
-                table.column("status").to_pylist(),
-                table.column("code").to_pylist(),
-                table.column("overrides").to_pylist(),
-                strict=True,
-            ):
-                rows = prior.get(rid)
-                if rows is None:
-                    prior[rid] = [(job, status, part)]
-                else:
-                    rows.append((job, status, part))
-                touched.add(rid)
-                if status in FINISHED:
-                    finished.setdefault(rid, []).append((part, code))
-                    by_text[text] = (rid, code, part) if text not in by_text else None
+        columns = [hit.column(c).to_pylist() for c in ("run_id", "job", "status", "code", "part")]
+        for rid, job, status, code, part in zip(*columns, strict=True):
+            self.prior.setdefault(rid, []).append((job, status, part))
+            touched.add(rid)
+            if status in FINISHED:
+                self._finished.setdefault(rid, []).append((part, code))
         for rid in touched:
-            prior[rid].sort()
+            self.prior[rid].sort()
+
+    def load(self, rids: Iterable[str]) -> None:
+        """Make the entries of ``rids`` in one pass over the rows; a batch's run ids are
+        loaded before it asks about each (any other run id is loaded when asked about)."""
+        want = {r for r in rids if r not in self._loaded}
+        if want:
+            self._loaded |= want
+            if self._rows.num_rows:
+                self._load_rows(self._rows, want)
+
+    def finished_rows(self, texts, launches: Iterable[int] | None = None) -> np.ndarray:
+        """For each overrides text of ``texts`` (a sequence or an Arrow string array), the
+        position in :meth:`row` of its one finished (ok or diverged) row, or -1: none, or
+        several (the text then decides nothing). With ``launches``, only rows that one of
+        those launches wrote count. Vectorised: one pass for a grid of 10^6 texts."""
+        texts = pa.array(texts, pa.string()) if not isinstance(texts, pa.Array) else texts
+        if self._by_text is None:
+            rows = self._rows
+            finished = pa.compute.is_in(rows.column("status"), value_set=pa.array(FINISHED))
+            at = np.flatnonzero(finished.to_numpy(zero_copy_only=False))
+            their = rows.column("overrides").take(pa.array(at)).combine_chunks()
+            counts = pa.compute.value_counts(their)
+            several = counts.field("values").filter(pa.compute.greater(counts.field("counts"), 1))
+            self._by_text = (at, their, several)
+        at, their, several = self._by_text
+        found = pa.compute.index_in(texts, value_set=their).fill_null(-1).to_numpy()
+        found = found.astype(np.int64, copy=False)
+        ambiguous = pa.compute.is_in(texts, value_set=several).to_numpy(zero_copy_only=False)
+        pos = np.where((found >= 0) & ~ambiguous, at[np.maximum(found, 0)] if len(at) else -1, -1)
+        if launches is not None:
+            hit = np.flatnonzero(pos >= 0)
+            by = self._rows.column("launch").take(pa.array(pos[hit]))
+            trusted = pa.compute.is_in(by, value_set=pa.array(sorted(launches), pa.int64()))
+            pos[hit[~trusted.fill_null(False).to_numpy(zero_copy_only=False)]] = -1
+        return pos
+
+    def row(self, positions, column: str) -> list:
+        """The values of ``column`` (run_id, job, status, code, overrides, launch, part) at
+        ``positions`` of the index's rows."""
+        return self._rows.column(column).take(pa.array(positions, pa.int64())).to_pylist()
 
     def _reserved(self) -> None:
         reserved = [
@@ -1050,9 +1129,13 @@ class JobIndex:
             for x in launches(self.root)
             if isinstance(x.get("first_job"), int) and isinstance(x.get("jobs"), int)
         ]
-        self.fresh = not self.prior and not reserved
+        self.fresh = not self._rows.num_rows and not reserved
         self.next = max([self._top + 1, *reserved])
         self._series = {p.name for p in part_files(self.root, TIMESERIES)}
+
+    def has_series(self, part: str) -> bool:
+        """Whether the time-series part of summary part ``part`` is there."""
+        return part in self._series
 
     def refresh(self) -> None:
         """Bring the index up to the directory by reading only the parts it has not indexed
@@ -1066,6 +1149,10 @@ class JobIndex:
         gone = self._parts - names
         if gone:
             self._parts -= gone
+            gone_ids = pa.array(sorted(gone), pa.string())
+            kept = pa.compute.invert(pa.compute.is_in(self._rows.column("part"), gone_ids))
+            self._rows = self._rows.filter(kept)
+            self._by_text = None
             for rid in list(self.prior):
                 self.prior[rid] = [r for r in self.prior[rid] if r[2] not in gone]
                 if not self.prior[rid]:
@@ -1074,12 +1161,8 @@ class JobIndex:
                 self._finished[rid] = [r for r in self._finished[rid] if r[0] not in gone]
                 if not self._finished[rid]:
                     del self._finished[rid]
-            self._top = max((j for rows in self.prior.values() for j, _, _ in rows), default=-1)
-            # A text whose one finished row is gone is forgotten; one of several (None) stays
-            # None, which only means "compose it" (never serves an old row as a new one).
-            for text, hit in list(self.by_overrides.items()):
-                if hit is not None and hit[2] in gone:
-                    del self.by_overrides[text]
+            jobs = self._rows.column("job")
+            self._top = pa.compute.max(jobs).as_py() if len(jobs) else -1
         new = sorted(names - self._parts)
         if new:
             self._add(read_index(self.root, paths=[self.root / SUMMARY / n for n in new]))
@@ -1093,12 +1176,14 @@ class JobIndex:
         """Whether ``rid`` has an ok or diverged row: with ``code``, one that ran that code (a
         row of other code is run again); with ``series``, one whose time-series part is there
         (a run whose series is gone is run again when its launch asks for series)."""
+        self.load((rid,))
         return any(
             (code is None or row_code == code) and (not series or part in self._series)
             for part, row_code in self._finished.get(rid, ())
         )
 
     def has_row(self, rid: str, num: int | None = None) -> bool:
+        self.load((rid,))
         if self.by_number:
             return any(j == num for j, _, _ in self.prior.get(rid, ()))
         return rid in self.prior
@@ -1106,6 +1191,7 @@ class JobIndex:
     def number(self, rid: str, hydra_num: int) -> int:
         if self.by_number:
             return hydra_num
+        self.load((rid,))
         rows = self.prior.get(rid)
         if rows:
             k = self._taken.get(rid, 0)
@@ -1119,6 +1205,7 @@ class JobIndex:
 
     def replace(self, rid: str, job: int) -> None:
         """A new row of (rid, job) supersedes the prior ones (rewritten by :func:`compact`)."""
+        self.load((rid,))
         for j, _, part in self.prior.get(rid, ()):
             if j == job:
                 self.replaced.add((part, rid, j))

@@ -10,12 +10,16 @@ reports progress. Refused jobs get a summary row of status ``invalid`` and do no
 
 from __future__ import annotations
 
+import functools
 import math
 import signal
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
 
 from aofstsm.config.tree import RunConfig
 from aofstsm.engine.run import code_of, structure_key
@@ -101,6 +105,22 @@ class SweepReport:
         )
 
 
+#: The code that composes and validates a job: the shortcut of a resume
+#: (:meth:`SweepState.known_jobs`) trusts a row only if it was written under the same
+#: (:func:`rules_code`), since a finished row is skipped without its config being validated.
+RULES_SOURCE = "import aofstsm.app.compose\nimport hydra_plugins.aofstsm_batch.composer\n"
+
+
+@functools.cache
+def rules_code() -> str:
+    """Hex digest of every file that composing and validating a job can reach
+    (:data:`RULES_SOURCE`, walked as a kernel's code is: :func:`aofstsm.kernels.cache.code_digest`),
+    recorded as ``rules`` in each launch's line of ``launches.jsonl``."""
+    from aofstsm.kernels import cache
+
+    return cache.code_digest(RULES_SOURCE)
+
+
 class SweepState:
     """What one launch into a results directory keeps across its batches: the job numbers
     (:class:`aofstsm.results.store.JobIndex`) and its line in ``launches.jsonl``.
@@ -148,54 +168,95 @@ class SweepState:
             )
             if counter is not None:
                 counter.close()
-                rows = sum(len(r) for r in self.index.prior.values())
-                log(f"indexed {rows} rows in {time.perf_counter() - start:.1f} s")
+                log(f"indexed {self.index.rows} rows in {time.perf_counter() - start:.1f} s")
             jobs = launch.get("jobs")
             if isinstance(jobs, int) and not by_number:
                 launch.update(self.index.reserve(jobs))
+            launch["rules"] = rules = rules_code()
+            #: The launches whose rows a resume may recognise without composing them: those
+            #: that ran the current validation rules (:meth:`known_jobs`).
+            self.trusted = {
+                x["launch"]
+                for x in dataset.launches(self.root)
+                if x.get("rules") == rules and isinstance(x.get("launch"), int)
+            }
             self.launch = dataset.record_launch(self.root, launch)
         self.closed = False
 
     def known_finished(self, batch, group, check) -> dict[int, str]:
         """The jobs of a resumed ``batch`` (lists of override strings) that have a finished row
         of the current code, recognised by their overrides without composing them:
-        ``{index in batch: run id}``.
+        ``{index in batch: run id}`` (:meth:`known_jobs`, its groups given by
+        ``group(overrides)``: a tuple, or None for a job that must be composed)."""
+        texts, keys, ids = [], [], {}
+        for overrides in batch:
+            texts.append(" ".join(o for o in overrides if not o.startswith("resume=")))
+            key = group(overrides)
+            keys.append(-1 if key is None else ids.setdefault(key, len(ids)))
+        known = self.known_jobs(texts, np.array(keys, np.int64), lambda i: check(batch[i]))
+        hit = np.flatnonzero(known >= 0)
+        return dict(zip(hit.tolist(), self.index.row(known[hit], "run_id"), strict=True))
+
+    def known_jobs(self, texts, groups: np.ndarray, check, verdicts=None) -> np.ndarray:
+        """Which of a resume's jobs have a finished row of the current code and rules,
+        recognised by their overrides text without composing each: per job, the position of
+        that row in the index (:meth:`aofstsm.results.store.JobIndex.row`), or -1 (the job is
+        composed as usual). Vectorised over the texts (a grid of 10^6 jobs at once).
 
         Composing a job costs milliseconds, so a resume of 10^6 finished jobs would compose
         for an hour before its first new run. A job's finished row is found by its overrides
-        text (the row's ``overrides``); it is trusted only when one job of its group (same
-        ``group(overrides)``, same stored code, same part: rows one launch wrote from one
-        base) composes to that row's run id and code: ``check(overrides)`` gives ``(run id,
-        code, wants time series)``, or None when the job must be composed (refused, say).
+        text (``texts``: the row's ``overrides``); it is trusted only when
+
+        - the launch that wrote it ran the current validation rules (:attr:`rules`, recorded
+          per launch; a rule edited without a change to the kernels' ``code`` would
+          otherwise let a job it now refuses pass as finished), and
+        - one job of its group composes to that row's run id and code: jobs of one
+          ``groups`` value (their structural overrides; -1 for a job whose config is not a
+          function of its overrides text, an interpolation, which is then composed), of one
+          stored code and one part (rows one launch wrote from one base). ``check(i)`` gives
+          job ``i``'s ``(run id, code, wants time series)``, or None when it must be
+          composed (refused, say); a group whose job wants series and whose part has none
+          is run again.
+
         The launcher's grid identity (:func:`aofstsm.results.store.claim_grid`) has already
-        refused a launch whose fixed config differs; ``group`` returns None for a job whose
-        config is not a function of its overrides text (an interpolation), which is then
-        composed as usual.
+        refused a launch whose fixed config differs. ``verdicts`` (a dict) keeps each group's
+        verdict across calls: a grid checked block by block composes each group once.
         """
-        by_text = self.index.by_overrides
-        if not by_text:
-            return {}
-        groups: dict[tuple, list[tuple[int, str]]] = {}
-        for i, overrides in enumerate(batch):
-            shown = [o for o in overrides if not o.startswith("resume=")]
-            hit = by_text.get(" ".join(shown))
-            if hit is None:
-                continue
-            key = group(overrides)
-            if key is None:
-                continue
-            rid, code, part = hit
-            groups.setdefault((key, code, part), []).append((i, rid))
-        known: dict[int, str] = {}
-        for (_, code, part), members in groups.items():
-            i, rid = members[0]
-            checked = check(batch[i])
-            if checked is None or checked[:2] != (rid, code):
-                continue  # composed as usual: the resume decides job by job
-            if checked[2] and part not in self.index._series:
-                continue  # its time series are gone: run again
-            known.update(members)
-        return known
+        index = self.index
+        verdicts = {} if verdicts is None else verdicts
+        pos = index.finished_rows(texts, self.trusted)
+        pos[np.asarray(groups) < 0] = -1
+        hit = np.flatnonzero(pos >= 0)
+        if not len(hit):
+            return pos
+        codes = pa.array(index.row(pos[hit], "code"), pa.string()).dictionary_encode()
+        parts = pa.array(index.row(pos[hit], "part"), pa.string()).dictionary_encode()
+        keys = np.stack(
+            [
+                np.asarray(groups)[hit],
+                codes.indices.to_numpy(zero_copy_only=False),
+                parts.indices.to_numpy(zero_copy_only=False),
+            ],
+            axis=1,
+        )
+        unique, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        trusted = np.zeros(len(unique), bool)
+        for k, (gid, c, p) in enumerate(unique.tolist()):
+            i = int(hit[first[k]])
+            code, part = codes.dictionary[c].as_py(), parts.dictionary[p].as_py()
+            verdict = verdicts.get((gid, code, part))
+            if verdict is None:
+                (rid,) = index.row([pos[i]], "run_id")
+                checked = check(i)
+                verdict = (
+                    checked is not None
+                    and checked[:2] == (rid, code)
+                    and (not checked[2] or index.has_series(part))  # series gone: run again
+                )
+                verdicts[(gid, code, part)] = verdict
+            trusted[k] = verdict
+        pos[hit[~trusted[inverse.ravel()]]] = -1
+        return pos
 
     def close(self) -> None:
         """Compact: rows this launch replaced, and any superseded row another launch left."""
@@ -312,7 +373,14 @@ def run_sweep(
     try:
         # Refused jobs are written first; valid ones are grouped and deduplicated by run id.
         by_run: dict[str, list[tuple[Job, int]]] = {}
-        for job in jobs:
+        rids = [
+            job.finished
+            or (dataset.invalid_run_id(job.overrides) if job.config is None else None)
+            or dataset.run_id(job.config)
+            for job in jobs
+        ]
+        index.load(rids)  # one pass over the directory's rows for the whole batch
+        for job, rid in zip(jobs, rids, strict=True):
             if job.finished is not None:  # recognised by its overrides (known_finished)
                 index.number(job.finished, job.num)
                 report.skipped += 1
@@ -323,7 +391,6 @@ def run_sweep(
                 }
                 continue
             if job.config is None:
-                rid = dataset.invalid_run_id(job.overrides)
                 num = index.number(rid, job.num)
                 report.invalid += 1
                 report.rows[job.row_key] = {
@@ -335,7 +402,6 @@ def run_sweep(
                     record(job, num, rid, job.unvalidated, None, job.error, time.time())
                     report.wrote.add(dataset.SUMMARY)
                 continue
-            rid = dataset.run_id(job.config)
             num = index.number(rid, job.num)
             # A stored row of other code (an edited member, an upgrade) is run again, and so is
             # one whose time-series part is gone when this launch asks for series.
