@@ -3,15 +3,18 @@
 checked: one job per group (same structural overrides, stored code and part) is composed and
 must give the stored run id and code, else the whole group is composed job by job."""
 
+import json
 import os
+import re
 import subprocess
 import sys
 
 import aofstsm
 from aofstsm.engine.run import code_of
+from aofstsm.kernels import cache
 from aofstsm.results import store as dataset
 from aofstsm.results.read import load
-from aofstsm.sweep.runner import Job, SweepState, run_sweep
+from aofstsm.sweep.runner import RULES_SOURCE, Job, SweepState, rules_code, run_sweep
 
 BETAS = (0.3, 0.5, 0.7)
 
@@ -94,6 +97,83 @@ def test_a_resumed_grid_skips_the_known_and_runs_the_new(tmp_path):
     assert "8 runs: 2 ok, 0 diverged, 0 failed, 0 invalid, 6 already written (resume)" in (
         again.stdout
     )
+    # The sweeper left the 6 finished jobs out before they became Hydra jobs: the launcher
+    # was handed only the 2 new ones (it composes and skips every job it is handed).
+    out = again.stdout + again.stderr
+    assert "resume: 6 of jobs 0-7 already written, recognised by their overrides" in out
+    assert re.findall(r"Launching (\d+) jobs", out) == ["2"]
     df = load(tmp_path)
     assert sorted(df["seed"]) == list(range(8)) and df["job"].is_unique
     assert (df["status"] == "ok").all() and len(dataset.launches(tmp_path)) == 2
+    assert sorted(df["hydra_job"]) == list(range(8))  # the new jobs keep their grid numbers
+
+
+STRICTER = """
+import sys
+
+import aofstsm.app.compose as compose
+from aofstsm.config.tree import ConfigError
+
+rules = compose.validate
+
+
+def stricter(config):  # a validation rule changed, the kernels' code the same
+    if config.controller.beta > 0.5:
+        raise ConfigError("controller.beta", config.controller.beta, "at most 0.5")
+    return rules(config)
+
+
+compose.validate = stricter
+from aofstsm.cli import main
+
+sys.argv[0] = "aofstsm"
+main()
+"""
+
+
+def test_rows_of_other_validation_rules_are_composed_and_validated_again(tmp_path):
+    # A finished row skipped by the shortcut is never validated again, so the shortcut trusts
+    # only rows of launches that ran the current rules (their digest, recorded per launch).
+    script = tmp_path / "stricter.py"
+    script.write_text(STRICTER)
+    d = tmp_path / "d"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    grid = ["-m", "controller.beta=0.3,0.7", "T=0.05", "output=summary", f"hydra.sweep.dir={d}"]
+    first = subprocess.run(
+        [sys.executable, "-m", "aofstsm", *grid], capture_output=True, text=True, env=env
+    )
+    assert first.returncode == 0, first.stderr
+    (record,) = dataset.launches(d)
+    assert record["rules"] == rules_code()
+
+    def resume():
+        return subprocess.run(
+            [sys.executable, str(script), *grid, "resume=true"],
+            capture_output=True,
+            text=True,
+            env=env,
+        )
+
+    # The same recorded rules (the edit above is not in the source): both rows are trusted.
+    same = resume()
+    assert same.returncode == 0, same.stderr
+    assert "2 already written (resume)" in same.stdout
+    # Rows of a launch under other rules: every job is composed and validated, and the job
+    # the stricter rule refuses is said to be invalid instead of passing as finished.
+    lines = (d / dataset.LAUNCHES).read_text().splitlines()
+    old = [json.loads(line) | {"rules": "0" * 64} for line in lines]
+    (d / dataset.LAUNCHES).write_text("".join(json.dumps(x) + "\n" for x in old))
+    again = resume()
+    out = again.stdout + again.stderr
+    assert again.returncode == 1, out
+    assert "1 invalid, 1 already written (resume)" in again.stdout
+    assert "controller.beta = 0.7 is not allowed: at most 0.5" in out
+    assert "recognised by their overrides" not in out
+
+
+def test_the_rules_digest_covers_the_validation_code():
+    reached = cache.reachable(RULES_SOURCE)
+    for module in ("aofstsm.config.tree", "aofstsm.app.compose", "aofstsm.values"):
+        assert module in reached
+    assert "hydra_plugins.aofstsm_batch.composer" in reached
+    assert rules_code() == cache.code_digest(RULES_SOURCE)

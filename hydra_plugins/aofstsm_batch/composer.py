@@ -111,6 +111,11 @@ class Composer:
             hit = self._parsed[line] = (o, structural, simple, interpolated)
         return hit
 
+    def is_structural(self, line: str) -> bool:
+        """Whether an override line is structural (a config-group choice, ``hydra.*`` or a
+        package override): its job then has a base of its own."""
+        return self._parse(line)[1]
+
     def resumes(self, overrides) -> bool:
         """Whether a job's overrides ask for ``resume=true`` (the last such line counts)."""
         lines = [self._parse(o)[0] for o in overrides if o.startswith("resume=")]

@@ -158,6 +158,8 @@ class BatchLauncher(Launcher):
         #: Composed bases (:class:`Composer`), one per set of structural overrides, kept
         #: across the batches of one sweep: composing one costs about a second.
         self._bases: dict = {}
+        self._numbers = None  # Hydra's job numbers of a launch_numbered batch
+        self._grid_composer = None
 
     def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
         self._bases = {}
@@ -341,6 +343,102 @@ class BatchLauncher(Launcher):
             if self.expected_jobs is None:  # not under the batch sweeper: one batch is all
                 self.finish()
 
+    def launch_numbered(self, job_overrides, numbers):
+        """:meth:`launch` for jobs whose Hydra numbers are ``numbers`` (the batch sweeper's
+        jobs left after :meth:`known_in_grid`, which keep their places in the grid)."""
+        self._numbers = list(numbers)
+        try:
+            return self.launch(job_overrides, self._numbers[0] if self._numbers else 0)
+        finally:
+            self._numbers = None
+
+    # ----------------------------------------------------------------------------------------
+    # A resume's finished jobs, recognised for the whole grid before they become Hydra jobs
+
+    def grid_shortcut(self, lists) -> bool:
+        """Whether a resume of the grid ``lists`` (per key, its ``key=value`` strings; the
+        jobs are their product) may leave out its finished jobs before they are launched
+        (:meth:`known_in_grid`): ``resume=true``, not a tuning sweeper (a trial is its number,
+        not its overrides), and rows there of a launch that ran the current rules."""
+        from aofstsm.tuning.objective import optimizing
+
+        state = self._state
+        if state is None or not state.trusted or not state.index.rows:
+            return False
+        if optimizing(self.config.hydra.sweeper):
+            return False
+        if any(len(values) > 1 for values in lists if values[0].startswith("resume=")):
+            return False  # resume itself swept: decided job by job
+        composer = self._grid_composer = Composer(self.hydra_context, self.config)
+        composer.bases = self._bases
+        return composer.resumes([values[0] for values in lists])
+
+    def known_in_grid(self, lists, start: int, stop: int, verdicts: dict):
+        """Which jobs ``start`` … ``stop - 1`` of the grid ``lists`` (numbered as
+        ``itertools.product`` yields them) have a finished row of the current code and rules:
+        a boolean array (:meth:`aofstsm.sweep.runner.SweepState.known_jobs`), vectorised over
+        the jobs' overrides texts; one job per group is composed (``verdicts`` keeps the
+        groups' verdicts across blocks)."""
+        import numpy as np
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        from aofstsm.app.compose import split_app_config
+        from aofstsm.engine.run import code_of
+        from aofstsm.results import store as dataset
+
+        composer = self._grid_composer
+        sizes = [len(values) for values in lists]
+        strides = [int(np.prod(sizes[k + 1 :], dtype=np.int64)) for k in range(len(sizes))]
+        flat = np.arange(start, stop, dtype=np.int64)
+        at = [(flat // stride) % size for stride, size in zip(strides, sizes, strict=True)]
+        shown = [k for k, values in enumerate(lists) if not values[0].startswith("resume=")]
+        if not shown:
+            return np.zeros(len(flat), bool)
+        columns = [pa.array(lists[k], pa.string()).take(pa.array(at[k])) for k in shown]
+        texts = pc.binary_join_element_wise(*columns, " ")
+        # A job's group: its structural overrides (Composer.group), as one number; -1 for a
+        # job with an interpolated override or a base composed job by job.
+        groups = np.zeros(len(flat), np.int64)
+        composed = np.zeros(len(flat), bool)  # jobs composed one by one
+        structural = []
+        for k, values in enumerate(lists):
+            if composer.is_structural(values[0]):  # a key's lines are all structural or none
+                structural.append(k)
+                groups = groups * sizes[k] + at[k]
+            interpolated = pc.match_substring(pa.array(values, pa.string()), "${")
+            bad = np.flatnonzero(interpolated.to_numpy(zero_copy_only=False))
+            if len(bad):
+                composed |= np.isin(at[k], bad)
+        groups[composed] = -1
+        for gid in np.unique(groups[groups >= 0]).tolist():
+            lines, rest = [], gid
+            for k in reversed(structural):
+                rest, i = divmod(rest, sizes[k])
+                lines.insert(0, lists[k][i])
+            if composer.group(lines) is None:  # a base with interpolations
+                groups[groups == gid] = -1
+
+        def check(i):
+            overrides = [lists[k][at[k][i]] for k in range(len(lists))]
+            try:
+                _, data, _ = composer.compose(overrides, int(flat[i]))
+                config, _ = split_app_config(data)
+            except Exception:  # refused: the launch composes it and says why
+                return None
+            return dataset.run_id(config), code_of(config), bool(config.output.timeseries)
+
+        return self._state.known_jobs(texts, groups, check, verdicts) >= 0
+
+    def skip_known(self, n: int) -> None:
+        """Count ``n`` finished jobs that :meth:`known_in_grid` left out of the launches: in
+        the progress bar and the total line's "already written"."""
+        if n and self._bar is not None:
+            self._bar.skip(n)
+        if n and self._total is not None:
+            self._total.total += n
+            self._total.skipped += n
+
     def _compose(self, job_overrides, initial_job_idx: int):
         """Every job of the batch composed and validated (:class:`Composer`): lists of the
         jobs (a refused one carries its error), their task and Hydra configs, job directories
@@ -357,8 +455,9 @@ class BatchLauncher(Launcher):
         composer.bases = self._bases
         known = self._known_finished(composer, job_overrides)
         jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
+        numbers = self._numbers
         for idx, overrides in enumerate(job_overrides):
-            num = initial_job_idx + idx
+            num = initial_job_idx + idx if numbers is None else numbers[idx]
             overrides = list(overrides)
             shown = [o for o in overrides if not o.startswith("resume=")]
             if idx in known:  # a finished job of a resume: not composed (SweepState)

@@ -65,6 +65,10 @@ def sweep_strings(override) -> list:
 #: through the batch launcher in batches, so memory does not grow with the grid.
 DEFAULT_BATCH = 5000
 
+#: Jobs of a resumed grid looked up at once among the finished rows
+#: (:meth:`BatchSweeper._left`): one vectorised pass per block, memory of one block's texts.
+GRID_BLOCK = 1 << 20
+
 
 class BatchSweeper(BasicSweeper):
     """Hydra's basic sweeper; with the batch launcher, jobs are validated by the launcher and
@@ -124,15 +128,25 @@ class BatchSweeper(BasicSweeper):
             first_error = None
             initial_job_idx = 0
             try:
+                left = None
+                if self.launcher.grid_shortcut(lists):
+                    left = self._left(lists, total)
                 while stop.requested() is None:
-                    batch = [list(x) for x in itertools.islice(combos, size)]
-                    if not batch:
-                        break
-                    results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
+                    if left is None:
+                        batch = [list(x) for x in itertools.islice(combos, size)]
+                        if not batch:
+                            break
+                        results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
+                        initial_job_idx += len(batch)
+                    else:
+                        numbered = list(itertools.islice(left, size))
+                        if not numbered:
+                            break
+                        batch = [combo for _, combo in numbered]
+                        results = self.launcher.launch_numbered(batch, [n for n, _ in numbered])
                     for r in results:
                         if r.status == JobStatus.FAILED and first_error is None:
                             first_error = r._return_value
-                    initial_job_idx += len(batch)
                     del results, batch
                 signum = stop.requested()
                 if signum is not None:  # after the last kernel call: the same line
@@ -142,6 +156,33 @@ class BatchSweeper(BasicSweeper):
         if first_error is not None:
             raise first_error
         return []
+
+    def _left(self, lists, total):
+        """``(Hydra job number, overrides)`` of the grid's jobs that a resume has to launch:
+        those the launcher does not recognise as finished (:meth:`BatchLauncher.known_in_grid`,
+        block by block), which are counted as already written instead of becoming Hydra
+        jobs (composing, then skipping, a job costs about 100 µs)."""
+        import numpy as np
+
+        verdicts: dict = {}
+        sizes = [len(values) for values in lists]
+        strides = [int(np.prod(sizes[k + 1 :], dtype=np.int64)) for k in range(len(sizes))]
+        for start in range(0, total, GRID_BLOCK):
+            stop = min(total, start + GRID_BLOCK)
+            known = self.launcher.known_in_grid(lists, start, stop, verdicts)
+            n_known = int(known.sum())
+            if n_known:
+                print(
+                    f"aofstsm: resume: {n_known} of jobs {start}-{stop - 1} already written, "
+                    "recognised by their overrides",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            self.launcher.skip_known(n_known)
+            for i in np.flatnonzero(~known).tolist():
+                num = start + i
+                at = [(num // stride) % size for stride, size in zip(strides, sizes, strict=True)]
+                yield num, [values[k] for values, k in zip(lists, at, strict=True)]
 
     @staticmethod
     def split_arguments_lists(overrides):
