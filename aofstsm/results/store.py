@@ -639,11 +639,16 @@ def read_index(
             # The code each row ran (resume re-runs a row of other code) and the launch that
             # wrote it: null in a part written before the column existed.
             extra = [(n, t) for n, t in _INDEX_EXTRA if n not in columns]
-            names = set(pq.read_schema(path).names)
-            table = pq.read_table(path, columns=[*columns, *(n for n, _ in extra if n in names)])
-            for name, kind in extra:
-                if name not in names:
-                    table = table.append_column(name, pa.nulls(table.num_rows, kind))
+            try:
+                table = pq.read_table(path, columns=[*columns, *(n for n, _ in extra)])
+            except pa.ArrowInvalid:  # an older part without them (or a damaged one)
+                names = set(pq.read_schema(path).names)
+                table = pq.read_table(
+                    path, columns=[*columns, *(n for n, _ in extra if n in names)]
+                )
+                for name, kind in extra:
+                    if name not in names:
+                        table = table.append_column(name, pa.nulls(table.num_rows, kind))
             out[path.name] = table
             rows += table.num_rows
         except (OSError, pa.ArrowException) as err:
@@ -690,9 +695,12 @@ def superseded(tables: dict[str, pa.Table]) -> set[tuple[str, str, int]]:
         )
     rows = pa.concat_tables(pieces)
     out = set()
-    counts = rows.group_by(["run_id", "job"]).aggregate([("row", "count")])
-    repeated = counts.filter(pa.compute.greater(counts.column("row_count"), 1))
-    if repeated.num_rows:
+    repeated = None
+    # Distinct job numbers (most directories) repeat no (run id, job): no grouping.
+    if pa.compute.count_distinct(rows.column("job")).as_py() < rows.num_rows:
+        counts = rows.group_by(["run_id", "job"]).aggregate([("row", "count")])
+        repeated = counts.filter(pa.compute.greater(counts.column("row_count"), 1))
+    if repeated is not None and repeated.num_rows:
         ids = pa.array(sorted(set(repeated.column("run_id").to_pylist())), pa.string())
         few = rows.filter(pa.compute.is_in(rows.column("run_id"), value_set=ids))
         at = few.column("finished_at").cast(pa.int64()).to_pylist()  # ms since the epoch
@@ -996,20 +1004,15 @@ def _index_table(tables: dict[str, pa.Table]) -> pa.Table:
     """The rows of ``tables`` (``{part name: read_index table}``) as one table of
     :data:`_JOB_INDEX`, a column ``part`` naming each row's part."""
     schema = pa.schema(_JOB_INDEX)
-    pieces = [
-        pa.table(
-            [
-                *(t.column(name).cast(kind) for name, kind in _JOB_INDEX[:-1]),
-                pa.array([part] * t.num_rows, pa.string()),
-            ],
-            schema=schema,
-        )
-        for part, t in sorted(tables.items())
-        if t.num_rows
-    ]
-    if not pieces:
-        return schema.empty_table()
-    return pa.concat_tables(pieces).combine_chunks()
+    pieces = []
+    for part, t in sorted(tables.items()):
+        if t.num_rows:
+            name = pa.DictionaryArray.from_arrays(
+                pa.array(np.zeros(t.num_rows, np.int32)), pa.array([part], pa.string())
+            )
+            columns = [t.column(n).cast(kind) for n, kind in _JOB_INDEX[:-1]]
+            pieces.append(pa.table([*columns, name.dictionary_decode()], schema=schema))
+    return pa.concat_tables(pieces) if pieces else schema.empty_table()
 
 
 class JobIndex:
@@ -1044,7 +1047,7 @@ class JobIndex:
         self._loaded: set[str] = set()
         self._rows = _index_table({})
         self._parts: set[str] = set()  # the summary parts indexed
-        self._by_text = None  # (rows finished, their texts, texts of several): finished_rows
+        self._by_text = None  # per row: finished?, code and part ids (_finished_keys)
         self._top = -1
         self._taken: dict[str, int] = {}
         tables = read_index(self.root, progress=progress)
@@ -1065,7 +1068,7 @@ class JobIndex:
         if not new.num_rows:
             return
         self._top = max(self._top, pa.compute.max(new.column("job")).as_py())
-        self._rows = pa.concat_tables([self._rows, new]).combine_chunks()
+        self._rows = pa.concat_tables([self._rows, new])
         self._by_text = None
         if self._loaded:  # rows of run ids asked about before: their entries grow
             self._load_rows(new, self._loaded)
@@ -1092,36 +1095,75 @@ class JobIndex:
             if self._rows.num_rows:
                 self._load_rows(self._rows, want)
 
+    def _finished_keys(self):
+        """(finished?, code id, part id) of every row as NumPy arrays, with the codes and the
+        parts the ids stand for; made once per set of rows, chunk by chunk (a part's rows)."""
+        if self._by_text is None:
+            rows = self._rows
+            finished = pa.compute.is_in(rows.column("status"), value_set=pa.array(FINISHED))
+            ids, names = {}, {}
+            for column in ("code", "part"):
+                lookup: dict = {}
+                pieces = []
+                for chunk in rows.column(column).chunks:
+                    encoded = chunk.dictionary_encode()
+                    values = [*encoded.dictionary.to_pylist(), None]
+                    lut = np.array([lookup.setdefault(v, len(lookup)) for v in values], np.int64)
+                    at = encoded.indices.fill_null(len(values) - 1).to_numpy()
+                    pieces.append(lut[at])
+                ids[column] = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
+                names[column] = list(lookup)
+            self._by_text = (
+                np.array(finished.to_numpy(), bool) if len(finished) else np.zeros(0, bool),
+                ids["code"],
+                ids["part"],
+                names["code"],
+                names["part"],
+            )
+        return self._by_text
+
     def finished_rows(self, texts, launches: Iterable[int] | None = None) -> np.ndarray:
         """For each overrides text of ``texts`` (a sequence or an Arrow string array), the
         position in :meth:`row` of its one finished (ok or diverged) row, or -1: none, or
         several (the text then decides nothing). With ``launches``, only rows that one of
-        those launches wrote count. Vectorised: one pass for a grid of 10^6 texts."""
+        those launches wrote count. Vectorised: one hash of the texts, one pass over the
+        rows, for a grid of 10^6 texts."""
         texts = pa.array(texts, pa.string()) if not isinstance(texts, pa.Array) else texts
-        if self._by_text is None:
-            rows = self._rows
-            finished = pa.compute.is_in(rows.column("status"), value_set=pa.array(FINISHED))
-            at = np.flatnonzero(finished.to_numpy(zero_copy_only=False))
-            their = rows.column("overrides").take(pa.array(at)).combine_chunks()
-            counts = pa.compute.value_counts(their)
-            several = counts.field("values").filter(pa.compute.greater(counts.field("counts"), 1))
-            self._by_text = (at, their, several)
-        at, their, several = self._by_text
-        found = pa.compute.index_in(texts, value_set=their).fill_null(-1).to_numpy()
-        found = found.astype(np.int64, copy=False)
-        ambiguous = pa.compute.is_in(texts, value_set=several).to_numpy(zero_copy_only=False)
-        pos = np.where((found >= 0) & ~ambiguous, at[np.maximum(found, 0)] if len(at) else -1, -1)
+        pos = np.full(len(texts), -1, np.int64)
+        if not self._rows.num_rows or not len(texts):
+            return pos
+        finished = self._finished_keys()[0]
+        overrides = self._rows.column("overrides")
+        where = pa.compute.index_in(overrides, value_set=texts).fill_null(-1).to_numpy()
+        where = where.astype(np.int64)  # (a writable copy)
+        where[~finished] = -1  # per row: the position of its text among ``texts``
+        rows = np.flatnonzero(where >= 0)
+        at = where[rows]
+        single = np.bincount(at, minlength=len(texts))[at] == 1
+        pos[at[single]] = rows[single]
         if launches is not None:
+            by = self._rows.column("launch")
+            ok = pa.compute.is_in(by, value_set=pa.array(sorted(launches), pa.int64()))
+            ok = ok.fill_null(False).to_numpy()
             hit = np.flatnonzero(pos >= 0)
-            by = self._rows.column("launch").take(pa.array(pos[hit]))
-            trusted = pa.compute.is_in(by, value_set=pa.array(sorted(launches), pa.int64()))
-            pos[hit[~trusted.fill_null(False).to_numpy(zero_copy_only=False)]] = -1
+            pos[hit[~ok[pos[hit]]]] = -1
         return pos
 
-    def row(self, positions, column: str) -> list:
+    def keys(self, positions) -> tuple[np.ndarray, np.ndarray, list, list]:
+        """(code id, part id) of the rows at ``positions``, and the codes and the parts the
+        ids stand for (a resume groups its finished jobs by them)."""
+        _, code, part, codes, parts = self._finished_keys()
+        return code[positions], part[positions], codes, parts
+
+    def column(self, positions, column: str) -> pa.Array:
         """The values of ``column`` (run_id, job, status, code, overrides, launch, part) at
-        ``positions`` of the index's rows."""
-        return self._rows.column(column).take(pa.array(positions, pa.int64())).to_pylist()
+        ``positions`` of the index's rows, as an Arrow array."""
+        taken = self._rows.column(column).take(pa.array(positions, pa.int64()))
+        return taken.combine_chunks()
+
+    def row(self, positions, column: str) -> list:
+        """:meth:`column` as a list."""
+        return self.column(positions, column).to_pylist()
 
     def _reserved(self) -> None:
         reserved = [

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 
 from aofstsm.config.tree import RunConfig
 from aofstsm.engine.run import code_of, structure_key
@@ -229,21 +228,13 @@ class SweepState:
         hit = np.flatnonzero(pos >= 0)
         if not len(hit):
             return pos
-        codes = pa.array(index.row(pos[hit], "code"), pa.string()).dictionary_encode()
-        parts = pa.array(index.row(pos[hit], "part"), pa.string()).dictionary_encode()
-        keys = np.stack(
-            [
-                np.asarray(groups)[hit],
-                codes.indices.to_numpy(zero_copy_only=False),
-                parts.indices.to_numpy(zero_copy_only=False),
-            ],
-            axis=1,
-        )
+        code_ids, part_ids, codes, parts = index.keys(pos[hit])
+        keys = np.stack([np.asarray(groups)[hit], code_ids, part_ids], axis=1)
         unique, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
         trusted = np.zeros(len(unique), bool)
         for k, (gid, c, p) in enumerate(unique.tolist()):
             i = int(hit[first[k]])
-            code, part = codes.dictionary[c].as_py(), parts.dictionary[p].as_py()
+            code, part = codes[c], parts[p]
             verdict = verdicts.get((gid, code, part))
             if verdict is None:
                 (rid,) = index.row([pos[i]], "run_id")

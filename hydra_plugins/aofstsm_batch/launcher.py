@@ -453,7 +453,8 @@ class BatchLauncher(Launcher):
         hydra_before = HydraConfig.instance().cfg  # the full path sets it per job; restored below
         composer = Composer(self.hydra_context, self.config)
         composer.bases = self._bases
-        known = self._known_finished(composer, job_overrides)
+        # The batch sweeper's jobs left after known_in_grid were looked up already.
+        known = self._known_finished(composer, job_overrides) if self._numbers is None else {}
         jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = [], [], [], [], []
         numbers = self._numbers
         for idx, overrides in enumerate(job_overrides):

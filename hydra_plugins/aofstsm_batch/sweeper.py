@@ -52,8 +52,15 @@ def sweep_strings(override) -> list:
     rounded to :data:`RANGE_DIGITS` significant digits."""
     from hydra.core.override_parser.types import RangeSweep
 
-    values = list(override.sweep_string_iterator())
     sweep = override.value()
+    if isinstance(sweep, RangeSweep) and not sweep.shuffle:
+        # Hydra's own strings of a range's values, without its per-value formatting (about
+        # 4 µs a value: seconds for a 10^6-job grid).
+        values = sweep.range()
+        if isinstance(values, range):
+            return [str(v) for v in values]
+    else:
+        values = list(override.sweep_string_iterator())
     if isinstance(sweep, RangeSweep) and any(
         isinstance(v, float) for v in (sweep.start, sweep.stop, sweep.step)
     ):
