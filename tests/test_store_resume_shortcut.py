@@ -177,3 +177,20 @@ def test_the_rules_digest_covers_the_validation_code():
         assert module in reached
     assert "hydra_plugins.aofstsm_batch.composer" in reached
     assert rules_code() == cache.code_digest(RULES_SOURCE)
+
+
+def test_a_text_of_several_finished_rows_or_of_an_untrusted_launch_decides_nothing(
+    tmp_path, compiled
+):
+    base = aofstsm.RunConfig(T=0.05).replace(**{"output.timeseries": False})
+    configs = [base.replace(seed=s) for s in (1, 2, 3)]
+    texts = ["seed=x", "seed=x", "seed=3"]  # two rows of one text: it names no one row
+    jobs = [Job(i, [t], c) for i, (t, c) in enumerate(zip(texts, configs, strict=True))]
+    assert run_sweep(jobs, tmp_path, progress="off").ok == 3
+    index = dataset.JobIndex(tmp_path)
+    pos = index.finished_rows(["seed=x", "seed=3", "seed=4"])
+    assert pos[0] == -1 and pos[2] == -1
+    assert index.row([pos[1]], "run_id") == [dataset.run_id(configs[2])]
+    (launch,) = dataset.launches(tmp_path)
+    assert index.finished_rows(["seed=3"], launches=[launch["launch"]])[0] == pos[1]
+    assert index.finished_rows(["seed=3"], launches=[launch["launch"] + 1])[0] == -1
