@@ -130,7 +130,8 @@ def _declared_cells(text, cache: dict) -> dict | None:
     if not isinstance(text, str):
         return None
     data = json.loads(text)
-    # Only the members (observer included) and the arm decide the cells: one rebuild per such combination.
+    # Only the members (observer included) and the arm decide the cells: one rebuild per
+    # such combination.
     key = json.dumps(
         [data.get(k) for k in ("controller", "trajectory", "plant", "observer")],
         sort_keys=True,
