@@ -588,11 +588,8 @@ class BatchLauncher(Launcher):
                 )
                 sys.exit(1)
             self._total.add(report)
-            # A signal after the runner read its stop flag (while it closed its parts, say)
-            # is still pending here: this block's stop, not lost to the next batch's block.
-            signum = report.signum or stop.requested()
-            if signum is not None:
-                self.stopped(sweep_dir, signum)
+            if report.signum is not None:
+                self.stopped(sweep_dir, report.signum)
 
         returns = []
         task_name = str(self.config.hydra.job.name)  # (read once: a DictConfig read is slow)
