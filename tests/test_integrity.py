@@ -659,11 +659,11 @@ def test_trials_of_a_stopped_tuning_launch_are_marked_fail_on_resume(tmp_path):
     args = ["--multirun", "hydra/sweeper=aofstsm_optuna", "hydra.sweeper.sampler.seed=7"]
     args += ["controller.k1=interval(1,50)", f"hydra.sweeper.storage={db}"]
     args += ["hydra.sweeper.study_name=stopped", f"hydra.sweep.dir={tmp_path / 'sweep'}"]
-    args += ["T=60", "memory=full", "output=summary", "hydra.launcher.progress=bar"]
+    args += ["T=120", "memory=full", "output=summary", "hydra.launcher.progress=bar"]
     proc = start(*args, "hydra.sweeper.n_trials=2", "hydra.sweeper.n_jobs=2")
     try:
         wait_for(proc, b"Launching 2 jobs", stream="stdout")  # 2 trials asked
-        time.sleep(2.0)  # inside their 3-s kernel call
+        time.sleep(2.0)  # inside their kernel call (T = 120 s of full memory: several seconds)
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=120)
     finally:
@@ -672,7 +672,7 @@ def test_trials_of_a_stopped_tuning_launch_are_marked_fail_on_resume(tmp_path):
     assert proc.returncode == 130
     study = optuna.load_study(study_name="stopped", storage=db)
     assert [t.state.name for t in study.trials] == ["RUNNING", "RUNNING"]
-    done = cli(*args, "T=60", "hydra.sweeper.n_trials=1", "hydra.sweeper.n_jobs=1")
+    done = cli(*args, "T=120", "hydra.sweeper.n_trials=1", "hydra.sweeper.n_jobs=1")
     assert done.returncode == 0, done.stderr
     assert "Trials #0, #1 of an interrupted launch were still RUNNING" in done.stdout + done.stderr
     study = optuna.load_study(study_name="stopped", storage=db)

@@ -19,7 +19,7 @@ import pytest
 from aofstsm.results.read import load
 
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
-T = 60.0  # full memory: a 3-s kernel call, well inside which the SIGINT comes
+T = 120.0  # full memory: a kernel call of several seconds, well inside which the SIGINT comes
 
 
 def test_a_resumed_study_runs_the_failed_trials_parameters_again(tmp_path):
