@@ -94,6 +94,39 @@ def test_ctrl_c_during_a_sweeps_compile_ends_in_the_resume_line(tmp_path, times)
     assert f"hydra.sweep.dir={root}" in resume
 
 
+#: A tuning sweeper hands the launcher one batch of trials at a time (no grid around it).
+OPTUNA = [
+    "hydra/sweeper=aofstsm_optuna",
+    "controller.k1=interval(1,50)",
+    "hydra.sweeper.n_trials=2",
+    "hydra.sweeper.n_jobs=2",
+    *GRID[1:],
+]
+
+
+@pytest.mark.parametrize("wait", [0.0, 0.1])
+@pytest.mark.parametrize("sweep", ["grid", "optuna"])
+def test_ctrl_c_while_the_jobs_are_composed_keeps_them_as_interrupted(tmp_path, sweep, wait):
+    # The signal comes right after "Launching", while the launcher composes the batch, before
+    # the sweep runner is in charge: the batch is written as interrupted all the same, and the
+    # stop ends in the kept-rows line with its resume command, not in a bare KeyboardInterrupt.
+    if sweep == "optuna":
+        pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    root = tmp_path / "sweep"
+    proc = start(tmp_path, "-m", *(GRID if sweep == "grid" else OPTUNA), f"hydra.sweep.dir={root}")
+    seen = read_until(proc, b"Launching 2 jobs")
+    rc, out, err = ctrl_c(proc, 1, seen, wait=wait)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    (line,) = [x for x in err.splitlines() if "stopped by SIGINT" in x]
+    assert line.startswith("aofstsm: stopped by SIGINT: kept 0 finished runs")
+    assert "and 2 interrupted in " in line and line.endswith("resume=true")
+    whole_parts(root)
+    df = load(root)
+    assert sorted(df["status"]) == ["interrupted", "interrupted"]
+    assert (df["t_stop"].isna() | (df["t_stop"] < 0.2)).all()
+
+
 def test_ctrl_c_during_a_single_runs_compile_keeps_an_interrupted_row(tmp_path):
     root = tmp_path / "run"
     proc = start(tmp_path, *GRID[1:], f"hydra.run.dir={root}")

@@ -501,6 +501,9 @@ class BatchLauncher(Launcher):
         return jobs, task_cfgs, hydra_cfgs, job_dirs, objectives
 
     def _launch(self, job_overrides, initial_job_idx: int):
+        import signal
+
+        from aofstsm.engine import stop
         from aofstsm.results import store as dataset
         from aofstsm.sweep.executors import ExecutorError, make_executor
         from aofstsm.sweep.runner import run_sweep
@@ -518,67 +521,75 @@ class BatchLauncher(Launcher):
         except OSError as err:
             self.finish()
             cannot_write(sweep_dir / str(self.config.hydra.output_subdir), err)
-        log.info(
-            f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
-        )
+        # A signal from here on is a stop request (aofstsm.engine.stop), also while the jobs
+        # are composed, before the sweep runner takes over: the batch is then written as
+        # interrupted and the stop ends with the kept-rows line and the resume command, never
+        # with a bare KeyboardInterrupt.
+        with stop.signals():
+            log.info(
+                f"Launching {len(job_overrides)} jobs as kernel batches ({self.executor} executor)"
+            )
 
-        jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = self._compose(
-            job_overrides, initial_job_idx
-        )
-
-        if self._executor is None:
-            ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
             try:
-                self._executor = make_executor(self.executor, self.threads, ray_options)
-            except ExecutorError as err:  # e.g. ray.address with no cluster there: one line
-                print(f"aofstsm: {err}", file=sys.stderr)
-                sys.exit(1)
-        executor = _KeepOpen(self._executor)  # one executor (one Ray) for every batch
-        metadata = {
-            "aofstsm.config": config_text,
-            "aofstsm.sweep": json.dumps(
-                {
-                    "sweep_dir": str(sweep_dir),
-                    # unresolved: an override such as seed=${hydra:job.num} is text here
-                    "overrides": OmegaConf.to_container(
-                        self.config.hydra.overrides.task, resolve=False
-                    ),
-                    "launcher": "batch",
-                    "executor": self.executor,
-                }
-            ),
-        }
-        if self.executor == "local" and any(job.config is not None for job in jobs):
-            from aofstsm.app.startup import announce_compile
+                jobs, task_cfgs, hydra_cfgs, job_dirs, objectives = self._compose(
+                    job_overrides, initial_job_idx
+                )
+            except KeyboardInterrupt:  # a second signal while composing: stop now
+                self.stopped(sweep_dir, stop.requested() or signal.SIGINT)
 
-            first = next(job.config for job in jobs if job.config is not None)
-            announce_compile(lambda line: print(f"aofstsm: {line}", flush=True), first)
-        # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
-        # is one kernel call unless chunk_size says otherwise; every job returns a score.
-        tuning = optimizing(self.config.hydra.sweeper)
-        run_jobs = expand_seeds(jobs, objectives)
-        try:
-            report = run_sweep(
-                run_jobs,
-                sweep_dir,
-                executor=executor,
-                chunk_size=self.chunk_size or (len(run_jobs) if tuning else None),
-                max_chunk_bytes=self.max_chunk_bytes,
-                progress=self._bar or self.progress,
-                metadata=metadata,
-                state=self._state,
-            )
-        except dataset.DatasetWriteError as err:
-            self._total = None
-            self.finish()
-            print(
-                f"aofstsm: {err}; the parts written before are kept in {sweep_dir}",
-                file=sys.stderr,
-            )
-            sys.exit(1)
-        self._total.add(report)
-        if report.signum is not None:
-            self.stopped(sweep_dir, report.signum)
+            if self._executor is None:
+                ray_options = OmegaConf.to_container(self.ray, resolve=True) if self.ray else {}
+                try:
+                    self._executor = make_executor(self.executor, self.threads, ray_options)
+                except ExecutorError as err:  # e.g. ray.address with no cluster there: one line
+                    print(f"aofstsm: {err}", file=sys.stderr)
+                    sys.exit(1)
+            executor = _KeepOpen(self._executor)  # one executor (one Ray) for every batch
+            metadata = {
+                "aofstsm.config": config_text,
+                "aofstsm.sweep": json.dumps(
+                    {
+                        "sweep_dir": str(sweep_dir),
+                        # unresolved: an override such as seed=${hydra:job.num} is text here
+                        "overrides": OmegaConf.to_container(
+                            self.config.hydra.overrides.task, resolve=False
+                        ),
+                        "launcher": "batch",
+                        "executor": self.executor,
+                    }
+                ),
+            }
+            if self.executor == "local" and any(job.config is not None for job in jobs):
+                from aofstsm.app.startup import announce_compile
+
+                first = next(job.config for job in jobs if job.config is not None)
+                announce_compile(lambda line: print(f"aofstsm: {line}", flush=True), first)
+            # A tuning sweeper's batch (hydra.sweeper.n_jobs trials, times the objective's seeds)
+            # is one kernel call unless chunk_size says otherwise; every job returns a score.
+            tuning = optimizing(self.config.hydra.sweeper)
+            run_jobs = expand_seeds(jobs, objectives)
+            try:
+                report = run_sweep(
+                    run_jobs,
+                    sweep_dir,
+                    executor=executor,
+                    chunk_size=self.chunk_size or (len(run_jobs) if tuning else None),
+                    max_chunk_bytes=self.max_chunk_bytes,
+                    progress=self._bar or self.progress,
+                    metadata=metadata,
+                    state=self._state,
+                )
+            except dataset.DatasetWriteError as err:
+                self._total = None
+                self.finish()
+                print(
+                    f"aofstsm: {err}; the parts written before are kept in {sweep_dir}",
+                    file=sys.stderr,
+                )
+                sys.exit(1)
+            self._total.add(report)
+            if report.signum is not None:
+                self.stopped(sweep_dir, report.signum)
 
         returns = []
         task_name = str(self.config.hydra.job.name)  # (read once: a DictConfig read is slow)
