@@ -588,8 +588,11 @@ class BatchLauncher(Launcher):
                 )
                 sys.exit(1)
             self._total.add(report)
-            if report.signum is not None:
-                self.stopped(sweep_dir, report.signum)
+            # A signal after the runner read its stop flag (while it closed its parts, say)
+            # is still pending here: this block's stop, not lost to the next batch's block.
+            signum = report.signum or stop.requested()
+            if signum is not None:
+                self.stopped(sweep_dir, signum)
 
         returns = []
         task_name = str(self.config.hydra.job.name)  # (read once: a DictConfig read is slow)
