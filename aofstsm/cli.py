@@ -412,9 +412,12 @@ def main():
     ) as err:  # a single run or a basic-launcher job stopped (aofstsm.engine.stop)
         import signal
 
-        from aofstsm.engine.stop import EXIT_STATUS
+        from aofstsm.engine.stop import EXIT_STATUS, stop_end
 
         signum = getattr(err, "signum", signal.SIGINT)
+        end = stop_end()
+        if end is not None and not hasattr(err, "root"):  # between a sweep's launches
+            end(signum)  # the kept-rows line and the resume command; exits
         where = (
             f"; the run is recorded as interrupted in {err.root}; resume with: "
             f"{_resume_command(err.root)}"

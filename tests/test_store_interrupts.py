@@ -182,3 +182,33 @@ def test_the_first_signal_in_a_compile_says_so_and_the_second_raises(capfd):
         time.sleep(0.1)
         assert stop.requested() == signal.SIGINT
     assert capfd.readouterr().err == ""
+
+
+@pytest.mark.parametrize("wait", [0.0, 0.05, 0.2, 0.4])
+@pytest.mark.parametrize("sweeper", ["aofstsm_optuna", "optuna"])
+def test_ctrl_c_between_a_tuning_sweeps_batches_keeps_every_batch(tmp_path, sweeper, wait):
+    # One trial a batch, batches of a millisecond's runs: the signal lands as often in the
+    # sampler's or the study's own code, between two launches, as inside one. Wherever it
+    # lands, the stop ends in the kept-rows line, counting the runs of every batch before.
+    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    root = tmp_path / "sweep"
+    args = [f"hydra/sweeper={sweeper}", "controller.k1=interval(1,50)", "T=0.01"]
+    args += ["output=summary", "hydra.sweeper.n_trials=400", "hydra.sweeper.n_jobs=1"]
+    proc = start(tmp_path, "-m", *args, f"hydra.sweep.dir={root}")
+    seen = read_until(proc, b"Launching 1 jobs")
+    while seen.count(b"Launching 1 jobs") < 4:
+        seen += read_until(proc, b"Launching 1 jobs")
+    rc, out, err = ctrl_c(proc, 1, seen, wait=wait)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    (line,) = [x for x in err.splitlines() if "stopped by SIGINT" in x]
+    assert line.startswith("aofstsm: stopped by SIGINT: kept "), line
+    kept = int(line.split("kept ", 1)[1].split(" ", 1)[0])
+    whole_parts(root)
+    df = load(root)
+    assert kept >= 3  # at least the three batches launched before the fourth
+    assert kept == int((df["status"] == "ok").sum())
+    assert set(df["status"]) <= {"ok", "interrupted"}
+    resume = shlex.split(line.split("resume with: ", 1)[1])
+    assert resume[0] == "aofstsm" and resume[-1] == "resume=true"
+    assert f"hydra.sweep.dir={root}" in resume

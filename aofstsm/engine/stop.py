@@ -36,7 +36,7 @@ COMPILING_NOTICE = (
     "compile ends; press Ctrl-C again to stop now\n"
 )
 
-_state = {"depth": 0, "signum": None}
+_state = {"depth": 0, "signum": None, "end": None}
 #: Start times (time.monotonic) of the compiles running now, in any thread.
 _compiles: list[float] = []
 
@@ -59,6 +59,18 @@ def request(signum: int = signal.SIGINT) -> None:
     """Ask every running and later kernel call of this process to stop."""
     _state["signum"] = signum
     FLAG[0] = 1
+
+
+def on_stop(end) -> None:
+    """Say how a stop of this process ends when it comes outside every :func:`signals` block:
+    ``end(signum)`` (the batch launcher's kept-rows line and resume command, for a stop in a
+    tuning sweeper's own code between two launches); see :func:`stop_end`."""
+    _state["end"] = end
+
+
+def stop_end():
+    """The ``end(signum)`` given to :func:`on_stop`, or None."""
+    return _state["end"]
 
 
 @contextmanager

@@ -19,6 +19,7 @@ annotations`` here (see :mod:`hydra_plugins.aofstsm_batch.composer`).
 import json
 import logging
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -153,6 +154,11 @@ class BatchLauncher(Launcher):
         self.expected_jobs: int | None = None
         self._state = None
         self._total = None
+        #: The runs of every launch of this sweep (a tuning sweeper launches batch after
+        #: batch, each opened and finished on its own): what a stop says it kept.
+        self._kept = None
+        #: Set by :meth:`spanning`: one open sweep across the sweeper's launches.
+        self._spanning = False
         self._executor = None
         self._bar = None
         #: Composed bases (:class:`Composer`), one per set of structural overrides, kept
@@ -163,6 +169,7 @@ class BatchLauncher(Launcher):
 
     def setup(self, *, hydra_context, task_function, config: DictConfig) -> None:
         self._bases = {}
+        self._kept = None
         self.config = config
         self.hydra_context = hydra_context
         self.task_function = task_function
@@ -300,7 +307,7 @@ class BatchLauncher(Launcher):
         from aofstsm.engine.stop import EXIT_STATUS
         from aofstsm.sweep.runner import SweepReport
 
-        total = self._total or SweepReport(root=sweep_dir)
+        total = self._kept or SweepReport(root=sweep_dir)
         self.finish()  # the total line
         finished = total.ok + total.diverged + total.failed
         print(
@@ -340,8 +347,33 @@ class BatchLauncher(Launcher):
         try:
             return self._launch(job_overrides, initial_job_idx)
         finally:
-            if self.expected_jobs is None:  # not under the batch sweeper: one batch is all
+            if self.expected_jobs is None and not self._spanning:  # one batch is all
                 self.finish()
+
+    @contextmanager
+    def spanning(self, sweep_dir: Path):
+        """One sweep across a sweeper's launches (the Optuna sweeper asks, launches and tells
+        batch after batch): the writer lock and the directory's state stay open between them,
+        and SIGINT/SIGTERM is a stop request all along, also while the sweeper samples or tells
+        its trials. A stop requested between two launches ends the sweep before the next one
+        composes a job, and every stop ends in :meth:`stopped`'s line: the runs kept by all the
+        launches before and the resume command."""
+        import signal
+
+        from aofstsm.engine import stop
+
+        with stop.signals():
+            self._spanning = True
+            try:
+                yield
+            except KeyboardInterrupt:  # a second signal in the sweeper's own code: stop now
+                self.stopped(sweep_dir, stop.requested() or signal.SIGINT)
+            finally:
+                self._spanning = False
+            signum = stop.requested()
+            if signum is not None:  # after the last launch: the same line
+                self.stopped(sweep_dir, signum)
+            self.finish()
 
     def launch_numbered(self, job_overrides, numbers):
         """:meth:`launch` for jobs whose Hydra numbers are ``numbers`` (the batch sweeper's
@@ -506,7 +538,7 @@ class BatchLauncher(Launcher):
         from aofstsm.engine import stop
         from aofstsm.results import store as dataset
         from aofstsm.sweep.executors import ExecutorError, make_executor
-        from aofstsm.sweep.runner import run_sweep
+        from aofstsm.sweep.runner import SweepReport, run_sweep
         from aofstsm.tuning.objective import optimizing
         from aofstsm.tuning.search import expand_seeds, job_return
 
@@ -516,6 +548,13 @@ class BatchLauncher(Launcher):
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
         self.open(sweep_dir, len(job_overrides))
+        if self._kept is None:
+            self._kept = SweepReport(root=sweep_dir)
+        # A stop that comes outside every launch of this sweep (in a stock tuning sweeper's own
+        # code, between two launches) still ends in the kept-rows line (aofstsm.cli).
+        stop.on_stop(lambda signum: self.stopped(sweep_dir, signum))
+        if stop.requested() is not None:  # a stop requested between two launches (spanning)
+            self.stopped(sweep_dir, stop.requested())
         try:
             config_text = self._write_sweep_provenance(sweep_dir)
         except OSError as err:
@@ -588,6 +627,7 @@ class BatchLauncher(Launcher):
                 )
                 sys.exit(1)
             self._total.add(report)
+            self._kept.add(report)
             # A signal after the runner read its stop flag (while it closed its parts, say)
             # is still pending here: this block's stop, not lost to the next batch's block.
             signum = report.signum or stop.requested()

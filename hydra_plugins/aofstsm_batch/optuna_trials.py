@@ -8,6 +8,9 @@ Exactly ``hydra/sweeper=optuna`` (hydra-optuna-sweeper, the ``[tune]`` extra) wi
   ``job`` column of the results dataset, is the Optuna trial number.
 - *interrupted trials*: trials a stopped or killed launch left ``RUNNING`` in the stored study
   are marked ``FAIL`` when the study resumes (:func:`fail_interrupted`).
+- *one sweep*: under the batch launcher, the study's launches share one open sweep
+  (:meth:`BatchLauncher.spanning`), so that a stop between two of them ends in the kept-rows
+  line and the resume command.
 - *Pareto front*: after a multi-objective study (``objective.metric`` a list of two), it writes
   ``<sweep dir>/pareto.parquet`` (every run, with a ``pareto`` flag) and ``pareto.png``.
 
@@ -17,6 +20,7 @@ import annotations`` (Hydra's plugin scan; see composer.py).
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 
 from hydra.core.config_store import ConfigStore
 
@@ -64,7 +68,6 @@ def fail_interrupted(storage, study_name) -> list[int]:
 
 def write_front(config) -> None:
     """Pareto front of a finished multi-objective sweep, from its results dataset."""
-    from pathlib import Path
 
     from omegaconf import OmegaConf
 
@@ -120,6 +123,15 @@ if OptunaSweeper is not None:
                         f"Trials {', '.join(f'#{n}' for n in failed)} of an interrupted launch "
                         "were still RUNNING in the study: marked FAIL"
                     )
-            result = impl.sweep(arguments)
+            from hydra_plugins.aofstsm_batch.sweeper import _batch_launcher
+
+            if _batch_launcher(impl.launcher):
+                # One sweep across the study's launches: a stop while the sampler asks or the
+                # study is told ends like one inside a launch (the kept runs of every launch
+                # before, the resume command), not with a bare KeyboardInterrupt.
+                with impl.launcher.spanning(Path(str(impl.config.hydra.sweep.dir))):
+                    result = impl.sweep(arguments)
+            else:
+                result = impl.sweep(arguments)
             write_front(impl.config)
             return result
