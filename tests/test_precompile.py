@@ -90,3 +90,40 @@ def test_a_sweep_over_member_sets_compiles_them_in_parallel(tmp_path, how):
     assert out["queued"] == [1] and out["child_rc"] == 0
     assert out["window_from_cache"] is True
     assert out["status"] == ["ok", "ok"]
+
+
+def test_a_wait_for_a_child_lets_the_next_queued_kernel_start_on_the_idle_core(monkeypatch):
+    # Two cores: one child at a time while this process works, a second one while it waits for
+    # the first (its own core idles then), none beyond that.
+    import threading
+    import time
+
+    from aofstsm.kernels import precompile
+
+    monkeypatch.setattr(precompile.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(precompile, "CHILD", "import time; time.sleep(1.5)")
+    monkeypatch.setattr(precompile, "_jobs", {})
+    monkeypatch.setattr(precompile, "_queue", [])
+    monkeypatch.setattr(precompile, "_running", {"children": 0, "waiting": 0})
+    for name in ("a", "b", "c"):
+        precompile._jobs[name] = {
+            "members": name, "config": None, "process": None, "done": threading.Event()
+        }  # fmt: skip
+        precompile._queue.append(name)
+    threading.Thread(target=precompile._launch, daemon=True).start()
+    time.sleep(0.5)
+    assert precompile._running["children"] == 1  # "a" alone: this process has the other core
+    assert precompile._queue == ["b", "c"]
+    waiter = threading.Thread(target=precompile.wait, args=("a",), daemon=True)
+    waiter.start()
+    time.sleep(0.5)
+    assert precompile._running["children"] == 2  # "b" started on the waiting core
+    assert precompile._queue == ["c"]
+    waiter.join(10)
+    assert not waiter.is_alive() and precompile._jobs["a"]["done"].is_set()
+    time.sleep(0.3)
+    # The wait is over: back to one child beside this process, so "c" waits for "b".
+    assert precompile._running["children"] == 1 and precompile._queue == ["c"]
+    for name in ("b", "c"):
+        assert precompile._jobs[name]["done"].wait(10)
+    assert precompile._running["children"] == 0

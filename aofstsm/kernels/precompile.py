@@ -3,13 +3,14 @@
 Each member set's kernel compiles on one core (LLVM does not spread one function over cores),
 5–8 s cold on a 2-core x86-64 machine, and a study or a sweep over plants, trajectories or
 memory kinds needs several. When a process knows them up front (a study plans its kernels,
-:func:`aofstsm.engine.run.plan_kernels`; a batch over several member sets), :func:`start` launches
-one child per uncached kernel but the first (compiled here, as it is needed first), as many at
-a time as there are cores but one: each compiles its kernel
-into Numba's on-disk cache and exits, while this process goes on composing, validating and
-running what is ready. :func:`wait` (called before a kernel's first use) waits for its child;
-the kernel then loads from the cache. A child that fails costs nothing but its time: the kernel
-compiles here as it would have without it.
+:func:`aofstsm.engine.run.plan_kernels`; a batch over several member sets), :func:`start`
+launches one child per uncached kernel but the first (compiled here, as it is needed first), as
+many at a time as there are cores but one: each compiles its kernel into Numba's on-disk cache
+and exits, while this process goes on composing, validating and running what is ready.
+:func:`wait` (called before a kernel's first use) waits for its child; the kernel then loads
+from the cache. While this process waits, its core is idle: one more child may start meanwhile
+(the next kernel queued), so that every core compiles. A child that fails costs nothing but its
+time: the kernel compiles here as it would have without it.
 
 Only the package's own members are compiled this way: a user's member may live where a child
 process cannot import it (a test module, ``__main__``), so its kernel compiles in-process.
@@ -41,6 +42,15 @@ CHILD = (
 _lock = threading.Lock()
 _jobs: dict[codegen.Members, dict] = {}
 _queue: list[codegen.Members] = []
+#: Children running now, and how many may run: the cores but one, and one more while this
+#: process waits for a child (:func:`wait`). Guarded by ``_slots``.
+_slots = threading.Condition(_lock)
+_running = {"children": 0, "waiting": 0}
+
+
+def _limit() -> int:
+    cores = os.cpu_count() or 1
+    return max(1, cores - 1) + (1 if _running["waiting"] else 0)
 
 
 def enabled() -> bool:
@@ -94,20 +104,20 @@ def start(kernels: dict) -> int:
 
 def _launch() -> None:
     """Run the queued children, at most one per core but one at a time (the other core is this
-    process's, compiling or running what it needs now)."""
-    slots = threading.Semaphore(max(1, (os.cpu_count() or 1) - 1))
+    process's, compiling or running what it needs now; one more while it waits, :func:`wait`)."""
     while True:
-        slots.acquire()
-        with _lock:
+        with _slots:
+            while _queue and _running["children"] >= _limit():
+                _slots.wait()
             if not _queue:
-                slots.release()
                 return
             members = _queue.pop(0)
             job = _jobs[members]
-        threading.Thread(target=_run_child, args=(job, slots), daemon=True).start()
+            _running["children"] += 1
+        threading.Thread(target=_run_child, args=(job,), daemon=True).start()
 
 
-def _run_child(job: dict, slots: threading.Semaphore) -> None:
+def _run_child(job: dict) -> None:
     path = None
     try:
         fd, path = tempfile.mkstemp(prefix="aofstsm-precompile-", suffix=".pkl")
@@ -132,20 +142,30 @@ def _run_child(job: dict, slots: threading.Semaphore) -> None:
             with contextlib.suppress(OSError):
                 os.unlink(path)
         job["done"].set()
-        slots.release()
+        with _slots:
+            _running["children"] -= 1
+            _slots.notify_all()
 
 
 def wait(members: codegen.Members) -> None:
     """Wait until the child compiling ``members`` (if any) has finished; a kernel still queued
     is taken off the queue (it compiles in-process now, as soon as it is needed)."""
-    with _lock:
+    with _slots:
         job = _jobs.get(members)
         if job is None:
             return
         if members in _queue:
             _queue.remove(members)
             job["done"].set()
-    job["done"].wait()
+        if job["done"].is_set():
+            return
+        _running["waiting"] += 1  # this core idles now: the next queued kernel may start
+        _slots.notify_all()
+    try:
+        job["done"].wait()
+    finally:
+        with _slots:
+            _running["waiting"] -= 1
 
 
 @atexit.register
