@@ -381,3 +381,14 @@ def test_cli_and_multirun_with_a_user_plant_and_observer(tmp_path):
     # the single run has fc = 0.2, the member's default: more friction, a different rmse
     rmse = float(next(x.split()[-1] for x in first.splitlines() if x.startswith("rmse ")))
     assert rmse not in set(df["rmse"])
+
+
+def test_a_study_table_names_a_user_observer_by_its_label_not_as_output_feedback(on_path):
+    from aofstsm.study.definitions import StudyRun
+    from aofstsm.study.tables import metrics_table
+
+    configs = [hgo_config(T=0.2), user_config(T=0.2)]
+    runs = [StudyRun(f"run {i}", "case", (), c) for i, c in enumerate(configs)]
+    table = metrics_table("user", runs, aofstsm.simulate_batch(configs), sliding=False)
+    # the observer's LABEL (user_members/hgo.py), not the "OF" of output feedback
+    assert list(table["feedback"]) == ["HGO", "SF"]

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aofstsm import family
 from aofstsm.plotting.draw import (
     Series,
     axis_label,
@@ -601,9 +602,9 @@ def robustness_figure(
                 for case, rows in part.groupby("case", sort=False):
                     rows = rows.sort_values("level")
                     first = rows.iloc[0]
+                    kinds = {label: kind for kind, label in family.labels("observer").items()}
                     style = series_style(
-                        first["controller"],
-                        "state" if first["feedback"] == "SF" else "output",
+                        first["controller"], kinds.get(first["feedback"], first["feedback"])
                     )
                     tuned = str(case).endswith(TUNED_SUFFIX)
                     lost = rows[rows["diverged"] > 0]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from aofstsm import diagnostics
+from aofstsm import diagnostics, family
 from aofstsm.metrics import METRIC_NAMES
 from aofstsm.results.spectra import CUTOFF, torque_power_above
 from aofstsm.values import ConfigError
@@ -116,7 +116,8 @@ def metrics_table(name: str, runs, results, sliding: bool = True) -> pd.DataFram
             "label": run.label,
             "case": run.case,
             "controller": c.controller.kind,
-            "feedback": "SF" if c.observer.feedback == "state" else "OF",
+            # the observer's own label (SF, OF, or a user observer's LABEL or name)
+            "feedback": family.label("observer", c.observer.feedback),
             "beta": c.controller.beta,
             "k1_bar": str(c.controller.k1_bar),
             "N": str(c.controller.N),
