@@ -1082,10 +1082,15 @@ def report(out, command: str | None = None) -> str:
             f"{r['wall_s']:.1f} |"
         )
     n_flat = int(tuning["plateau"].sum())
+    reached = (
+        f"All {n_flat} cases reach the plateau within the budget."
+        if n_flat == len(tuning)
+        else f"{n_flat} of {len(tuning)} cases reach the plateau within the budget; the others "
+        "stopped at the cap ('(cap)' in the table)."
+    )
     lines += [
         "",
-        f"{n_flat} of {len(tuning)} cases reach the plateau within the budget; the others "
-        "stopped at the cap ('(cap)' in the table). A case without a plateau is a lower bound "
+        f"{reached} A case without a plateau is a lower bound "
         "on what its controller can do: its verdicts under tuned gains could change with more "
         "trials. The rule reads the median over the seeds only: a plateau says the median "
         "stopped improving, not that the seeds agree; the seeds' best [min, max] column says "

@@ -35,7 +35,7 @@ study:
   # best-so-far over the sampler seeds improves < 1 % over the last 25 % of the trials,
   # aofstsm.tuning.convergence.PLATEAU_RULE), up to max_trials (null: n_trials, fixed).
   n_trials: 128
-  max_trials: 512
+  max_trials: 1024
   batch_size: 32         # trials per sampler seed and TPE fit; every seed's batch in one call
   # Optuna's TPE over the joint space (multivariate: one Parzen estimator of every parameter
   # together; aofstsm.tuning.search.make_sampler); `tpe` fits one per parameter
