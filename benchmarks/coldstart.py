@@ -9,6 +9,15 @@ from process start to exit, with an empty cache; ``paper`` (``--paper``) the mai
 
     python -m benchmarks.coldstart                 # prints the table (markdown)
     python -m benchmarks.coldstart --json out.json # also writes the rows
+
+Two checkouts, interleaved (``--trees BEFORE AFTER``): each round runs the CLI rows (``aofstsm
+T=1`` unless ``--no-cli``, the main job with ``--paper``) of the first tree, then of the second,
+each tree importing its own ``aofstsm``, so that a drift in the machine's speed falls on both
+sides alike; it prints each run's wall and CPU seconds and, per command, the median over the
+rounds::
+
+    git archive b53e1ee | tar -x -C /tmp/before      # any earlier commit
+    python -m benchmarks.coldstart --trees /tmp/before . --rounds 3 --no-cli --paper
 """
 
 from __future__ import annotations
@@ -101,18 +110,60 @@ def run_variant(changes: dict, T: float, repeats: int) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run_cli(args: list[str]) -> float:
+def run_cli(args: list[str], tree: Path | None = None) -> float:
+    """Wall seconds of ``aofstsm ARGS`` from process start to exit, with an empty cache (of
+    checkout ``tree``, imported from there, when given)."""
+    return _timed_cli(args, tree)[0]
+
+
+def _timed_cli(args: list[str], tree: Path | None = None) -> tuple[float, float]:
+    """(wall s, CPU s of the process and its children) of one cold ``aofstsm ARGS``."""
     with tempfile.TemporaryDirectory(prefix="aofstsm-cold-") as tmp:
+        env = _env(tmp)
+        if tree is not None:
+            env["PYTHONPATH"] = str(tree)
+        before = os.times()
         start = time.perf_counter()
         subprocess.run(
             [sys.executable, "-m", "aofstsm", *args, f"hydra.run.dir={tmp}/run"],
-            env=_env(tmp),
+            env=env,
             check=True,
             capture_output=True,
             text=True,
-            cwd=ROOT,
+            cwd=tree or ROOT,
         )
-        return time.perf_counter() - start
+        wall = time.perf_counter() - start
+        after = os.times()
+        cpu = (after.children_user - before.children_user) + (
+            after.children_system - before.children_system
+        )
+        return wall, cpu
+
+
+def compare_trees(trees: list[Path], commands: list[list[str]], rounds: int) -> dict:
+    """Cold CLI runs of two checkouts, interleaved round by round; per tree and command, the
+    (wall, CPU) seconds of every round."""
+    import statistics
+
+    out: dict = {str(t): {" ".join(c): [] for c in commands} for t in trees}
+    for r in range(rounds):
+        for command in commands:
+            for tree in trees:
+                wall, cpu = _timed_cli(command, tree.resolve())
+                out[str(tree)][" ".join(command)].append((wall, cpu))
+                print(
+                    f"round {r + 1}: {tree}: aofstsm {' '.join(command)}: {wall:.1f} s wall, "
+                    f"{cpu:.1f} s CPU",
+                    flush=True,
+                )
+    for command in commands:
+        key = " ".join(command)
+        medians = [statistics.median(w for w, _ in out[str(t)][key]) for t in trees]
+        print(
+            f"aofstsm {key}: median wall {medians[0]:.1f} s ({trees[0]}) -> {medians[1]:.1f} s "
+            f"({trees[1]}) over {rounds} rounds"
+        )
+    return out
 
 
 def main(argv=None) -> None:
@@ -124,9 +175,23 @@ def main(argv=None) -> None:
     parser.add_argument("--paper", action="store_true", help="also time aofstsm experiment=paper")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--cache", help="a cache folder to reuse (default: a fresh one each)")
+    parser.add_argument(
+        "--trees", nargs=2, type=Path, help="two checkouts: their CLI rows, interleaved"
+    )
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of --trees")
     a = parser.parse_args(argv)
     global CACHE
     CACHE = a.cache
+    if a.trees:
+        commands = ([] if a.no_cli else [["T=1"]]) + ([["experiment=paper"]] if a.paper else [])
+        if not commands:
+            parser.error("--trees times the CLI rows: drop --no-cli or add --paper")
+        out = compare_trees(a.trees, commands, a.rounds)
+        if a.json:
+            tmp = a.json.with_suffix(".tmp")
+            tmp.write_text(json.dumps(out, indent=1))
+            tmp.replace(a.json)
+        return
     rows = []
     for name in a.variants:
         row = dict(variant=name, **run_variant(dict(VARIANTS[name]), a.T, a.repeats))
