@@ -92,6 +92,11 @@ def save_figure(fig: Figure, path: str | Path, formats=("png", "pdf")) -> list[P
     A raster file is written at ``PAPER_RC["savefig.dpi"]`` (200 dpi: a two-column figure is
     about 1450 px wide) whatever rc settings are active when it is saved: the rc context a
     figure was drawn in has ended by then, and matplotlib's own default is 100 dpi.
+
+    The figure's layout (constrained layout) is computed once, by the first format's save, and
+    kept for the others: each save would otherwise lay the figure out again, twice with the
+    tight bounding box (about a fifth of a study's figure time, for the same positions). The
+    figure is done with after this call.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -103,6 +108,8 @@ def save_figure(fig: Figure, path: str | Path, formats=("png", "pdf")) -> list[P
         fig.savefig(tmp, format=ext, bbox_inches="tight", **dpi)
         os.replace(tmp, target)
         out.append(target)
+        if fig.get_layout_engine() is not None:
+            fig.set_layout_engine("none")  # the positions stay where the first save put them
     return out
 
 
