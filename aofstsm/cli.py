@@ -394,8 +394,13 @@ def main():
 
     full = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises, and this says it in one line
+    from aofstsm.engine import stop
+
     try:
         _hydra_main()
+        end = stop.stop_end()
+        if end is not None and stop.requested() is not None:  # after a sweep's last launch
+            end(stop.requested())  # the kept-rows line and the resume command; exits
     except ConfigError as err:
         if full:
             raise
@@ -426,6 +431,8 @@ def main():
         )
         print(f"aofstsm: stopped by {signal.Signals(signum).name}{where}", file=sys.stderr)
         sys.exit(EXIT_STATUS.get(signum, 130))
+    finally:
+        stop.release()
 
 
 if __name__ == "__main__":

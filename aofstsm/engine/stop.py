@@ -128,6 +128,28 @@ def signals():
             signal.signal(sig, old)
 
 
+#: The :func:`signals` block :func:`hold` entered, until :func:`release`.
+_held: list = []
+
+
+def hold() -> None:
+    """Keep SIGINT/SIGTERM stop requests from now until :func:`release` (main thread only):
+    the launches of a sweep run by a sweeper the project does not own (``hydra/sweeper=optuna``)
+    are separate blocks, and between them a signal would otherwise raise ``KeyboardInterrupt``
+    anywhere in the sweeper's code, where it can be lost (a finalizer reports and drops it). Held,
+    it is a request that the next launch, or the command's end, acts on."""
+    if not _held and threading.current_thread() is threading.main_thread():
+        block = signals()
+        block.__enter__()
+        _held.append(block)
+
+
+def release() -> None:
+    """End the block :func:`hold` entered (the previous handlers are back); no-op without one."""
+    while _held:
+        _held.pop().__exit__(None, None, None)
+
+
 def run_in_thread(func, *args):
     """``func(*args)`` in a worker thread, the calling thread waiting in short joins (so that
     it runs signal handlers meanwhile); returns its value or raises its exception."""

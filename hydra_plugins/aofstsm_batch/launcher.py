@@ -547,6 +547,11 @@ class BatchLauncher(Launcher):
         self._check_options()
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        if self.expected_jobs is None and not self._spanning:
+            # A sweeper that launches batch after batch on its own (a stock one): a signal
+            # between two launches is a stop request the next launch ends, until the command
+            # ends (aofstsm.cli releases it).
+            stop.hold()
         self.open(sweep_dir, len(job_overrides))
         if self._kept is None:
             self._kept = SweepReport(root=sweep_dir)
