@@ -136,7 +136,11 @@ def test_ctrl_c_during_a_single_runs_compile_keeps_an_interrupted_row(tmp_path):
     rc, out, err = ctrl_c(proc, 1, seen, wait=0.2)
     assert rc == 130, err
     assert "Traceback" not in err
-    (line,) = err.strip().splitlines()
+    # As in a sweep, the first Ctrl-C says the stop waits for the compile; the run then does
+    # not start.
+    notice, line = err.strip().splitlines()
+    assert notice.startswith("aofstsm: SIGINT while the kernel compiles (")
+    assert notice.endswith("stopping once the compile ends; press Ctrl-C again to stop now")
     assert line == (
         f"aofstsm: stopped by SIGINT; the run is recorded as interrupted in {root}; resume "
         f"with: aofstsm T=0.2 output=summary hydra.run.dir={root} resume=true"
