@@ -334,6 +334,32 @@ def test_png_is_written_at_200_dpi_and_pdf_as_a_vector(tmp_path):
     assert pdf.read_bytes()[:4] == b"%PDF"
 
 
+def test_a_figure_is_laid_out_once_and_drawn_once_per_format_as_a_tight_save_draws_it(
+    tmp_path, monkeypatch
+):
+    # The reference: matplotlib's own savefig(bbox_inches="tight") of the same figure.
+    from PIL import Image
+
+    reference = tmp_path / "reference.png"
+    plotting.timeseries(fake_result(), signals=("e", "tau")).savefig(
+        reference, bbox_inches="tight", dpi=plotting.PAPER_RC["savefig.dpi"]
+    )
+    fig = plotting.timeseries(fake_result(), signals=("e", "tau"))
+    draws, layouts = [], []
+    real_draw, engine = type(fig).draw, fig.get_layout_engine()
+    real_execute = type(engine).execute
+    monkeypatch.setattr(type(fig), "draw", lambda self, r: draws.append(r) or real_draw(self, r))
+    monkeypatch.setattr(
+        type(engine), "execute", lambda self, f: layouts.append(f) or real_execute(self, f)
+    )
+    png, pdf = plotting.save_figure(fig, tmp_path / "f")
+    # One layout and one measuring draw, then one draw per file (a tight save draws twice and
+    # lays the figure out in each).
+    assert (len(layouts), len(draws)) == (1, 3)
+    assert np.array_equal(np.asarray(Image.open(png)), np.asarray(Image.open(reference)))
+    assert pdf.read_bytes()[:4] == b"%PDF"
+
+
 def test_robustness_marks_diverged_levels():
     rows = []
     for level in (0.0, 1.0, 10.0):

@@ -93,24 +93,48 @@ def save_figure(fig: Figure, path: str | Path, formats=("png", "pdf")) -> list[P
     about 1450 px wide) whatever rc settings are active when it is saved: the rc context a
     figure was drawn in has ended by then, and matplotlib's own default is 100 dpi.
 
-    The figure's layout (constrained layout) is computed once, by the first format's save, and
-    kept for the others: each save would otherwise lay the figure out again, twice with the
-    tight bounding box (about a fifth of a study's figure time, for the same positions). The
-    figure is done with after this call.
+    The figure is laid out (constrained layout) and measured (its tight bounding box) once,
+    by one draw that renders nothing, as ``savefig(bbox_inches="tight")`` would at the PNG's
+    resolution; every format is then written with that box, in one draw each. Each
+    ``bbox_inches="tight"`` save would otherwise draw twice and lay the figure out each time
+    (about half a study's figure time, for the same positions). The figure is done with after
+    this call.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    box = _tight_box(fig, PAPER_RC["savefig.dpi"])
     out = []
     for ext in formats:
         target = path.with_suffix(f".{ext}")
         tmp = target.with_name(f".{target.name}.tmp")
         dpi = {} if ext in VECTOR_FORMATS else {"dpi": PAPER_RC["savefig.dpi"]}
-        fig.savefig(tmp, format=ext, bbox_inches="tight", **dpi)
+        fig.savefig(tmp, format=ext, bbox_inches=box, **dpi)
         os.replace(tmp, target)
         out.append(target)
-        if fig.get_layout_engine() is not None:
-            fig.set_layout_engine("none")  # the positions stay where the first save put them
     return out
+
+
+def _tight_box(fig: Figure, dpi: float):
+    """``fig``'s padded tight bounding box [in], as ``savefig(..., bbox_inches="tight",
+    dpi=dpi)`` finds it (one draw at ``dpi`` that renders nothing, the layout run once in it);
+    the figure has no layout engine afterwards, so the positions stay where this put them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)  # savefig's PNG canvas: the same text metrics
+    previous = fig.get_dpi()
+    fig.set_dpi(dpi)
+    try:
+        fig.draw_without_rendering()
+        pad = matplotlib.rcParams["savefig.pad_inches"]
+        box = fig.get_tightbbox(canvas.get_renderer()).padded(pad)
+    finally:
+        fig.set_dpi(previous)
+    # No engine at all ("none" keeps a placeholder, and savefig draws once more for any engine).
+    with matplotlib.rc_context(
+        {"figure.autolayout": False, "figure.constrained_layout.use": False}
+    ):
+        fig.set_layout_engine(None)
+    return box
 
 
 # --------------------------------------------------------------------------------------------
