@@ -95,10 +95,10 @@ def save_figure(fig: Figure, path: str | Path, formats=("png", "pdf")) -> list[P
 
     The figure is laid out (constrained layout) and measured (its tight bounding box) once,
     by one draw that renders nothing, as ``savefig(bbox_inches="tight")`` would at the PNG's
-    resolution; every format is then written with that box, in one draw each. Each
-    ``bbox_inches="tight"`` save would otherwise draw twice and lay the figure out each time
-    (about half a study's figure time, for the same positions). The figure is done with after
-    this call.
+    resolution; every format is then written with that box, in one draw each (each
+    ``bbox_inches="tight"`` save would draw twice, for the same box: ``benchmarks/README.md``
+    gives what it saves). A PDF is cut to the PNG's box: its text measures up to about 2 pt
+    wider, well inside the box's padding. The figure is done with after this call.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
