@@ -3,6 +3,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -127,3 +128,55 @@ def test_a_wait_for_a_child_lets_the_next_queued_kernel_start_on_the_idle_core(m
     for name in ("b", "c"):
         assert precompile._jobs[name]["done"].wait(10)
     assert precompile._running["children"] == 0
+
+
+AHEAD = r"""
+import json, signal, sys, time
+from aofstsm import RunConfig
+from aofstsm.engine import run as engine
+from aofstsm.kernels import precompile
+precompile.CHILD = "import time; time.sleep(60)"  # a compile that lasts: what is stopped shows
+sf = RunConfig(T=0.05)
+of = sf.replace(**{"observer.feedback": "output"})
+window = sf.replace(**{"memory.kind": "window"})
+seen = {}
+covers = engine.foresee_kernels([sf], {})  # the first part: no cover has held over a part yet
+seen["after_one_part"] = len(precompile._jobs)
+covers = engine.foresee_kernels([sf, window], covers)  # the SOE cover held: it starts ahead
+(ahead,) = precompile._jobs.values()
+deadline = time.monotonic() + 30
+while ahead["process"] is None and time.monotonic() < deadline:
+    time.sleep(0.05)
+seen["ahead"] = [ahead["members"].memory, list(ahead["members"].observer)]
+seen["running"] = ahead["process"].poll() is None
+engine.plan_kernels([sf, window, of])  # the whole study: OF widens the SOE cover
+ahead["done"].wait(30)
+seen["ahead_rc"] = ahead["process"].returncode
+seen["planned"] = sorted(
+    [m.memory, list(m.observer), job["ahead"]] for m, job in precompile._jobs.items()
+)
+print(json.dumps(seen))
+"""
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
+def test_a_kernel_foreseen_compiles_ahead_and_stops_when_a_later_part_widens_it(tmp_path):
+    env = dict(
+        os.environ,
+        NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+        AOFSTSM_KERNEL_DIR=str(tmp_path / "kernels"),
+        AOFSTSM_PRECOMPILE="1",
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", AHEAD], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["after_one_part"] == 0
+    # SOE (memory 2), SF only: the cover the first two parts agree on, in a child already.
+    assert out["ahead"] == [2, ["state"]] and out["running"] is True
+    # Widened by the third part: the child is stopped (SIGKILL), not left to hold a core. The
+    # plan's own kernels: the widened SOE one is needed first (compiled in-process), the window
+    # one queued for a child as usual.
+    assert out["ahead_rc"] == -signal.SIGKILL
+    assert out["planned"] == [[1, ["state"], False], [2, ["state"], True]]

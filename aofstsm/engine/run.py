@@ -147,22 +147,38 @@ def plan_kernels(configs: Iterable[cfg.RunConfig]) -> None:
     """Announce the runs a process will simulate (in several calls, e.g. a study's parts): each
     later call uses the one kernel per (trajectory, plant, memory kind) covering them all, and
     kernels not in the cache start compiling now, in parallel
-    (:mod:`aofstsm.kernels.precompile`)."""
+    (:mod:`aofstsm.kernels.precompile`). A kernel compiling ahead (:func:`foresee_kernels`)
+    for a cover that is not one of these is stopped."""
     configs = list(configs)
     kernels = union_members(configs)
     for kernel in kernels.values():
         codegen.plan(kernel)
-    _precompile(configs, kernels)
+    precompile.keep_only(_precompile(configs, kernels))
 
 
-def _precompile(configs, kernels: dict[tuple, codegen.Members]) -> None:
+def foresee_kernels(configs: Sequence[cfg.RunConfig], before: dict) -> dict:
+    """While a study is being expanded, part by part (``configs``: the runs of its parts so
+    far; ``before``: what the previous call returned, ``{}`` at first): a kernel whose cover
+    the last part left as it was starts compiling now, in a child (this process has nothing
+    to compile yet, and expanding a study's parts takes seconds). Returns the covers so far.
+    :func:`plan_kernels`, with every part, keeps those children whose kernel it plans."""
+    covers = union_members(configs)
+    stable = {key: m for key, m in covers.items() if before.get(key) == m}
+    if stable:
+        _precompile([c for c in configs if members(c).fixed() in stable], stable, first=False)
+    return covers
+
+
+def _precompile(configs, kernels: dict[tuple, codegen.Members], first: bool = True) -> dict:
     """Start the background compiles of ``kernels`` (the covers a call will use), each with
-    one of ``configs`` that runs on it."""
+    one of ``configs`` that runs on it (``first``: but the first, compiled here); returns
+    {kernel: its example}."""
     examples: dict[codegen.Members, cfg.RunConfig] = {}
     for c in configs:
         m = members(c)
         examples.setdefault(codegen.loaded_cover(kernels[m.fixed()]), c)
-    precompile.start(examples)
+    precompile.start(examples, first_here=first)
+    return examples
 
 
 def structure_key(c: cfg.RunConfig) -> tuple:

@@ -12,6 +12,12 @@ from the cache. While this process waits, its core is idle: one more child may s
 (the next kernel queued), so that every core compiles. A child that fails costs nothing but its
 time: the kernel compiles here as it would have without it.
 
+A study with parts takes seconds to expand (Hydra composes every part's runs) before it knows
+its kernels, and this process has none to compile meanwhile: a kernel whose cover the parts
+expanded so far agree on starts in a child then (``start(..., first_here=False)``, from
+:func:`aofstsm.engine.run.foresee_kernels`); once the study is planned whole, :func:`keep_only`
+stops such a child if a later part widened its cover.
+
 Only the package's own members are compiled this way: a user's member may live where a child
 process cannot import it (a test module, ``__main__``), so its kernel compiles in-process.
 Set ``AOFSTSM_PRECOMPILE=0`` to compile everything in-process.
@@ -73,19 +79,22 @@ def _own(members: codegen.Members) -> bool:
     return True
 
 
-def start(kernels: dict) -> int:
+def start(kernels: dict, *, first_here: bool = True) -> int:
     """Compile ``kernels`` ({Members: a RunConfig it runs}, in the order they will be needed) in
-    child processes, those not yet in Numba's cache but the first, which this process
-    compiles itself when it needs it; returns how many were queued."""
+    child processes, those not yet in Numba's cache or with a child, but the first, which this
+    process compiles itself when it needs it (``first_here=False``: that one too, as while
+    a study is still being expanded and this process has no kernel to compile yet); returns
+    how many were queued."""
     if not enabled():
         return 0
+    first = next(iter(kernels), None) if first_here else None
     todo = [
         (m, c)
         for m, c in kernels.items()
-        if m not in _jobs and _own(m) and not codegen.is_cached(m)
+        # The first is needed first: it compiles here, at once, while the children take the
+        # rest.
+        if m != first and m not in _jobs and _own(m) and not codegen.is_cached(m)
     ]
-    # The first is needed first: it compiles here, at once, while the children take the rest.
-    todo = todo[1:]
     if not todo:
         return 0
     with _lock:
@@ -96,6 +105,9 @@ def start(kernels: dict) -> int:
                 "config": config,
                 "process": None,
                 "done": threading.Event(),
+                # Started before its study was planned whole (``first_here=False``): stopped
+                # by :func:`keep_only` unless the plan holds it.
+                "ahead": not first_here,
             }
             _queue.append(members)
     threading.Thread(target=_launch, name="aofstsm-precompile", daemon=True).start()
@@ -145,6 +157,25 @@ def _run_child(job: dict) -> None:
         with _slots:
             _running["children"] -= 1
             _slots.notify_all()
+
+
+def keep_only(kernels) -> None:
+    """Stop every child started ahead (``start(..., first_here=False)``) whose kernel is not in
+    ``kernels``, the plan: a cover a later part of the study widened is not used, and its core
+    is wanted for the kernels that will be."""
+    keep = set(kernels)
+    with _slots:
+        for members, job in _jobs.items():
+            if not job["ahead"] or job["done"].is_set():
+                continue
+            if members in keep:
+                job["ahead"] = False  # planned now: a later, smaller plan leaves it alone
+                continue
+            if members in _queue:
+                _queue.remove(members)
+                job["done"].set()
+            elif job["process"] is not None and job["process"].poll() is None:
+                job["process"].kill()  # Numba writes its cache files whole, or not at all
 
 
 def wait(members: codegen.Members) -> None:

@@ -10,7 +10,7 @@ import pandas as pd
 
 from aofstsm._version import __version__
 from aofstsm.config.tree import validate
-from aofstsm.engine.run import plan_kernels, simulate_batch
+from aofstsm.engine.run import foresee_kernels, plan_kernels, simulate_batch
 from aofstsm.results import store as dataset
 from aofstsm.study import drawing
 from aofstsm.study.definitions import expand_study, study_settings
@@ -143,11 +143,14 @@ def run_study(
         # Each part expanded with the overrides it will run with (expand_study keeps it).
         parts_settings = {s: study_settings(s, overrides) for s in settings["include"]}
         leaves = [s for s, st in parts_settings.items() if not st.get("include")]
-        plan_kernels(
-            r.config
-            for sub in leaves
-            for r in expand_study(sub, _part_overrides(parts_settings[sub], overrides))
-        )
+        configs: list = []
+        covers: dict = {}
+        for sub in leaves:
+            expanded = expand_study(sub, _part_overrides(parts_settings[sub], overrides))
+            configs += [r.config for r in expanded]
+            # A kernel the parts so far agree on compiles while the rest expands.
+            covers = foresee_kernels(configs, covers)
+        plan_kernels(configs)
         # Figures drawn while the next part runs; a dead worker's are drawn here at the end.
         with drawing.figure_worker(figure_workers, log=log):
             children = []
