@@ -110,6 +110,19 @@ def test_a_worker_draws_the_figures_a_study_announces(tmp_path, compiled):
         drawing.draw("torque", runs[:0], results[:0], tmp_path / "x", "t", path=tmp_path / "x")
 
 
+def test_figure_workers_start_and_import_when_the_block_opens():
+    # Before any figure: the workers start at once and import what drawing needs, while the
+    # study is still being read (a pool starts its workers only as figures come otherwise).
+    import time
+
+    with drawing.figure_worker(2):
+        pool = drawing._state["pool"]
+        deadline = time.monotonic() + 60
+        while len(pool._processes) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(pool._processes) == 2  # each given the import as its first task
+
+
 def test_paper_study_writes_every_file(paper_run):
     out, outcome, _ = paper_run
     for name in ("fig2_beta", "figs3_5_clean", "figs6_8_noise"):

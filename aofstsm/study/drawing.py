@@ -6,7 +6,9 @@ Inside :func:`figure_worker` (the CLI's study with parts), :func:`draw` hands ea
 worker process and returns at once with the paths the figure will have; the block's end waits
 for every figure and raises the first drawing error. A worker that dies (SIGKILL, as the OOM
 killer sends) costs no figure: those it had not delivered are drawn in this process, and one
-line through ``log`` names them and why. Outside it, :func:`draw` draws in-process.
+line through ``log`` names them and why. Outside it, :func:`draw` draws in-process. The
+workers start when the block opens, each importing what drawing needs as its first task, so a
+study that opens the block before reading its parts has them ready for its first figure.
 The workers are *spawned*, so the main module is imported again in them: the CLI's is guarded,
 a user's script calling :func:`aofstsm.study.run_study` with ``figure_workers`` must guard its
 top level with ``if __name__ == "__main__":`` (as multiprocessing requires). A machine with one
@@ -30,6 +32,12 @@ def _figure(kind: str, *args) -> list[Path]:
     from aofstsm.study import figures
 
     return getattr(figures, kind)(*args)
+
+
+def _warm() -> None:
+    """A worker's first task: import what drawing needs (about 2 s of matplotlib and the
+    package), while the study is still being read, before the first figure comes."""
+    from aofstsm.study import figures  # noqa: F401
 
 
 def draw(kind: str, *args, path: Path) -> list[Path]:
@@ -83,6 +91,8 @@ def figure_worker(workers: int = 2, log=print):
     # spawn, not fork: this process holds threads (the kernel's, the compile launcher's).
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     _state.update(pool=pool, futures=[], procs={}, redrawn=[])
+    for _ in range(workers):  # each submit with no idle worker starts one
+        pool.submit(_warm)
     try:
         yield
         futures: list[tuple[Future, list[Path], str, tuple]] = _state["futures"]

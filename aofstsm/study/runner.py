@@ -139,20 +139,21 @@ def run_study(
     if settings.get("include"):
         _check_directories(name, overrides, output_dir)  # before any run
         start = time.perf_counter()
-        # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
-        # Each part expanded with the overrides it will run with (expand_study keeps it).
-        parts_settings = {s: study_settings(s, overrides) for s in settings["include"]}
-        leaves = [s for s, st in parts_settings.items() if not st.get("include")]
-        configs: list = []
-        covers: dict = {}
-        for sub in leaves:
-            expanded = expand_study(sub, _part_overrides(parts_settings[sub], overrides))
-            configs += [r.config for r in expanded]
-            # A kernel the parts so far agree on compiles while the rest expands.
-            covers = foresee_kernels(configs, covers)
-        plan_kernels(configs)
         # Figures drawn while the next part runs; a dead worker's are drawn here at the end.
+        # The workers start first: they import matplotlib while the parts are read.
         with drawing.figure_worker(figure_workers, log=log):
+            # One kernel per (trajectory, plant, memory) for all parts, not one per part's mix.
+            # Each part expanded with the overrides it will run with (expand_study keeps it).
+            parts_settings = {s: study_settings(s, overrides) for s in settings["include"]}
+            leaves = [s for s, st in parts_settings.items() if not st.get("include")]
+            configs: list = []
+            covers: dict = {}
+            for sub in leaves:
+                expanded = expand_study(sub, _part_overrides(parts_settings[sub], overrides))
+                configs += [r.config for r in expanded]
+                # A kernel the parts so far agree on compiles while the rest expands.
+                covers = foresee_kernels(configs, covers)
+            plan_kernels(configs)
             children = []
             parts = settings["include"]
             for sub in parts:
