@@ -90,6 +90,12 @@ def run_job(
         return None
     from aofstsm.engine import stop
 
+    def keep(result) -> None:  # the run's row, when there is a directory to write it in
+        if root is not None:
+            dataset.write_job(
+                root, job, rid, overrides, config, result, metadata=metadata, by_number=by_number
+            )
+
     # A first Ctrl-C while the kernel compiles is a stop request, as in a sweep: it says so at
     # once and takes effect when the compile ends (a KeyboardInterrupt raised inside Numba's
     # compiler can be reported and dropped by a finalizer, and the run would go on).
@@ -98,39 +104,18 @@ def run_job(
         try:
             info = ensure_compiled(config)
         except ConfigError as err:  # a member whose kernel does not compile: a failed row says why
-            if root is not None:
-                import numpy as np
+            import numpy as np
 
-                from aofstsm.engine.result import Result
+            from aofstsm.engine.result import Result
 
-                nan = np.full((config.n_joints, met.N_METRICS), np.nan)
-                failed = Result(config, "failed", float("nan"), nan, message=str(err))
-                dataset.write_job(
-                    root,
-                    job,
-                    rid,
-                    overrides,
-                    config,
-                    failed,
-                    metadata=metadata,
-                    by_number=by_number,
-                )
+            nan = np.full((config.n_joints, met.N_METRICS), np.nan)
+            keep(Result(config, "failed", float("nan"), nan, message=str(err)))
             raise
-        except KeyboardInterrupt as err:  # Ctrl-C while it compiles: the run is kept as interrupted
-            if root is not None:
-                from aofstsm.engine.run import NOT_STARTED, _unfinished
+        except KeyboardInterrupt as err:  # a second Ctrl-C inside the compile: not started
+            from aofstsm.engine.run import NOT_STARTED, _unfinished
 
-                stopped = _unfinished(config, "interrupted", NOT_STARTED)
-                dataset.write_job(
-                    root,
-                    job,
-                    rid,
-                    overrides,
-                    config,
-                    stopped,
-                    metadata=metadata,
-                    by_number=by_number,
-                )
+            keep(_unfinished(config, "interrupted", NOT_STARTED))
+            if root is not None:
                 err.root = root
             raise
         out(ready_line(info))
@@ -139,27 +124,16 @@ def run_job(
             result = simulate(config, memory_budget=memory_budget)
         except KeyboardInterrupt as err:  # a second signal, or a caller's block: rows say so
             results = getattr(err, "results", None)
-            if root is not None and results is not None:
-                dataset.write_job(
-                    root,
-                    job,
-                    rid,
-                    overrides,
-                    config,
-                    results[0],
-                    metadata=metadata,
-                    by_number=by_number,
-                )
-                err.root = root
+            if results is not None:
+                keep(results[0])
+                if root is not None:
+                    err.root = root
             raise
         # Inside this block a signal makes the run interrupted (before it starts, when it came
         # during the compile) rather than raising; the outermost block ends the command.
         signum = stop.requested() if outermost else None
     wall = time.perf_counter() - start
-    if root is not None:
-        dataset.write_job(
-            root, job, rid, overrides, config, result, metadata=metadata, by_number=by_number
-        )
+    keep(result)
     if signum is not None and result.status == "interrupted":
         err = stop.Interrupted(signum, [result])
         if root is not None:
