@@ -52,7 +52,8 @@ print(json.dumps(dict(
 """
 
 
-def _run(tmp_path, mode):
+def _run(tmp_path, mode, script=SCRIPT):
+    """``script`` in a fresh process with an empty cache, precompile on; its last line's JSON."""
     env = dict(
         os.environ,
         NUMBA_CACHE_DIR=str(tmp_path / "numba"),
@@ -60,7 +61,7 @@ def _run(tmp_path, mode):
         AOFSTSM_PRECOMPILE="1",
     )
     proc = subprocess.run(
-        [sys.executable, "-c", SCRIPT, mode], env=env, capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", script, mode], env=env, capture_output=True, text=True, timeout=600
     )
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -161,17 +162,7 @@ print(json.dumps(seen))
 
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: everything compiles in-process")
 def test_a_kernel_foreseen_compiles_ahead_and_stops_when_a_later_part_widens_it(tmp_path):
-    env = dict(
-        os.environ,
-        NUMBA_CACHE_DIR=str(tmp_path / "numba"),
-        AOFSTSM_KERNEL_DIR=str(tmp_path / "kernels"),
-        AOFSTSM_PRECOMPILE="1",
-    )
-    proc = subprocess.run(
-        [sys.executable, "-c", AHEAD], env=env, capture_output=True, text=True, timeout=300
-    )
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    out = _run(tmp_path, "ahead", AHEAD)
     assert out["after_one_part"] == 0
     # SOE (memory 2), SF only: the cover the first two parts agree on, in a child already.
     assert out["ahead"] == [2, ["state"]] and out["running"] is True
