@@ -175,7 +175,9 @@ def keep_only(kernels) -> None:
                 _queue.remove(members)
                 job["done"].set()
             elif job["process"] is not None and job["process"].poll() is None:
-                job["process"].kill()  # Numba writes its cache files whole, or not at all
+                # Numba writes each cache file to a temporary and renames it: a killed child
+                # leaves the file whole or absent (and at worst a stray temporary).
+                job["process"].kill()
 
 
 def wait(members: codegen.Members) -> None:
